@@ -1,0 +1,39 @@
+//! nse-check: audits distributed Nash-equilibrium seeking with a stochastic event-triggered
+//! mechanism (Huo, Tsang, Yan, Johansson, Shi) before deployment.
+//!
+//! Data flows from a validated [`config::Problem`] through the mathematics ([`network`],
+//! [`lyapunov`], [`game`], [`theorem`]) to one report per command ([`audit`]), printed by
+//! [`report`] as text or JSON.
+
+#![allow(clippy::needless_range_loop)] // numerical code indexes vectors and matrices by the paper's subscripts
+
+pub mod audit;
+pub mod config;
+pub mod equilibrium;
+pub mod game;
+pub mod lyapunov;
+pub mod network;
+pub mod report;
+pub mod theorem;
+
+use thiserror::Error;
+
+/// Errors a command can end with; all of them exit with code 2.
+#[derive(Debug, Error)]
+pub enum Error {
+    #[error(transparent)]
+    Config(#[from] config::ConfigError),
+    #[error(transparent)]
+    Lyapunov(#[from] lyapunov::LyapunovError),
+    #[error("computation failed: {0}")]
+    Computation(String),
+    #[error("cannot write {path}: {message}")]
+    Output { path: String, message: String },
+}
+
+impl Error {
+    /// The process exit code for this error: 2 (bad input or a failed computation).
+    pub fn exit_code(&self) -> i32 {
+        2
+    }
+}

@@ -1,0 +1,386 @@
+//! Lemma 1 (PQ_lemma): P, Q ≻ 0 with (L ⊗ I_N + B_0)ᵀ P + P (L ⊗ I_N + B_0) = Q.
+//!
+//! H = L ⊗ I_N + B_0 is block diagonal once ordered by the estimated player (see
+//! [`crate::network`]), so P and Q are taken block diagonal too and every quantity Theorem 1 uses
+//! follows block by block: λ_min(Q) = min_j λ_min(Q_j), ‖P‖ = max_j ‖P_j‖,
+//! ‖PH‖ = max_j ‖P_j H_j‖ (a permutation changes no eigenvalue or norm).
+//!
+//! Two strategies for P:
+//! - [`PStrategy::Lyap`]: Q_j = I, P_j from the Lyapunov equation H_jᵀ P_j + P_j H_j = I solved by
+//!   Bartels–Stewart on the real Schur form of H_j;
+//! - [`PStrategy::Diagonal`]: P_j = diag(p) from a linear program (good_lp) that makes
+//!   Q_j = H_jᵀ P_j + P_j H_j strictly diagonally dominant with the largest Gershgorin margin,
+//!   which bounds λ_min(Q_j) from below.
+//!
+//! Either way Q is recomputed from the P found and its eigenvalues are computed, so every number
+//! reported is that of an actual pair (P, Q), with the residual of the equation.
+
+use crate::network::{spectral_norm, Digraph};
+use good_lp::{constraint, variable, Expression, ProblemVariables, Solution, SolverModel};
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+use serde::Serialize;
+use thiserror::Error;
+
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum LyapunovError {
+    #[error("the real Schur form of H_{block} did not converge")]
+    SchurFailed { block: usize },
+    #[error("H_{block} has eigenvalues λ, μ with λ + μ = 0: the Lyapunov equation is singular")]
+    Singular { block: usize },
+    #[error("the diagonal-P linear program for H_{block} failed: {message}")]
+    LinearProgram { block: usize, message: String },
+    #[error("the diagonal-P linear program for H_{block} found no strictly diagonally dominant Q (best Gershgorin margin {margin:e})")]
+    NoDiagonalCertificate { block: usize, margin: f64 },
+}
+
+/// How P is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum PStrategy {
+    /// Q = I, P from the Lyapunov equation.
+    Lyap,
+    /// P diagonal from a linear program, Q strictly diagonally dominant.
+    Diagonal,
+}
+
+impl PStrategy {
+    pub fn name(self) -> &'static str {
+        match self {
+            PStrategy::Lyap => "lyap",
+            PStrategy::Diagonal => "diagonal",
+        }
+    }
+}
+
+/// Solves Aᵀ X + X A = C for X (C symmetric), by Bartels–Stewart on the real Schur form
+/// A = U T Uᵀ: with Y = Uᵀ X U and D = Uᵀ C U, Tᵀ Y + Y T = D is solved block by block over the
+/// 1×1 and 2×2 diagonal blocks of the quasi-triangular T, then X = U Y Uᵀ.
+/// Returns X and the eigenvalues of A read off T (real parts, used for the M-matrix test).
+pub fn solve_lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<(DMatrix<f64>, Vec<f64>)> {
+    let n = a.nrows();
+    let schur = a.clone().try_schur(f64::EPSILON, 100 * n.max(10))?;
+    let (u, t) = schur.unpack();
+    let blocks = diagonal_blocks(&t)?;
+    let d = u.transpose() * c * &u;
+    let mut y = DMatrix::<f64>::zeros(n, n);
+    for (bk, &(ks, ka)) in blocks.iter().enumerate() {
+        for &(ls, lb) in blocks.iter().skip(bk) {
+            // R = D_kl − Σ_{p<k} T_pkᵀ Y_pl − Σ_{q<l} Y_kq T_ql
+            let mut r = d.view((ks, ls), (ka, lb)).clone_owned();
+            if ks > 0 {
+                r -= t.view((0, ks), (ks, ka)).transpose() * y.view((0, ls), (ks, lb));
+            }
+            if ls > 0 {
+                r -= y.view((ks, 0), (ka, ls)) * t.view((0, ls), (ls, lb));
+            }
+            let tkk = t.view((ks, ks), (ka, ka));
+            let tll = t.view((ls, ls), (lb, lb));
+            let block = small_sylvester(&tkk.clone_owned(), &tll.clone_owned(), &r)?;
+            y.view_mut((ks, ls), (ka, lb)).copy_from(&block);
+            if ls != ks {
+                y.view_mut((ls, ks), (lb, ka)).copy_from(&block.transpose());
+            }
+        }
+    }
+    let x = &u * y * u.transpose();
+    let x = (&x + x.transpose()) * 0.5;
+    let mut real_parts = Vec::with_capacity(n);
+    for &(s, size) in &blocks {
+        if size == 1 {
+            real_parts.push(t[(s, s)]);
+        } else {
+            // eigenvalues of a 2×2 block: (a + d)/2 ± √((a − d)²/4 + bc)
+            let half_trace = 0.5 * (t[(s, s)] + t[(s + 1, s + 1)]);
+            let disc =
+                0.25 * (t[(s, s)] - t[(s + 1, s + 1)]).powi(2) + t[(s, s + 1)] * t[(s + 1, s)];
+            if disc >= 0.0 {
+                real_parts.push(half_trace + disc.sqrt());
+                real_parts.push(half_trace - disc.sqrt());
+            } else {
+                real_parts.push(half_trace);
+                real_parts.push(half_trace);
+            }
+        }
+    }
+    Some((x, real_parts))
+}
+
+/// The (start, size) of the 1×1 and 2×2 diagonal blocks of a quasi-triangular T.
+fn diagonal_blocks(t: &DMatrix<f64>) -> Option<Vec<(usize, usize)>> {
+    let n = t.nrows();
+    let mut blocks = Vec::new();
+    let mut k = 0;
+    while k < n {
+        if k + 1 < n && t[(k + 1, k)] != 0.0 {
+            if k + 2 < n && t[(k + 2, k + 1)] != 0.0 {
+                return None; // not a quasi-triangular form
+            }
+            blocks.push((k, 2));
+            k += 2;
+        } else {
+            blocks.push((k, 1));
+            k += 1;
+        }
+    }
+    Some(blocks)
+}
+
+/// Solves Aᵀ Y + Y B = R for blocks of size ≤ 2 through the Kronecker form
+/// (I ⊗ Aᵀ + Bᵀ ⊗ I) vec(Y) = vec(R).
+fn small_sylvester(a: &DMatrix<f64>, b: &DMatrix<f64>, r: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let (p, q) = (a.nrows(), b.nrows());
+    let mut k = DMatrix::<f64>::zeros(p * q, p * q);
+    for col in 0..q {
+        for i in 0..p {
+            for j in 0..p {
+                // (I_q ⊗ Aᵀ): block (col, col) is Aᵀ
+                k[(col * p + i, col * p + j)] += a[(j, i)];
+            }
+        }
+    }
+    for c1 in 0..q {
+        for c2 in 0..q {
+            for i in 0..p {
+                // (Bᵀ ⊗ I_p): block (c1, c2) is B[c2, c1] I
+                k[(c1 * p + i, c2 * p + i)] += b[(c2, c1)];
+            }
+        }
+    }
+    let rhs = DVector::from_column_slice(r.as_slice());
+    let sol = k.lu().solve(&rhs)?;
+    if sol.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    Some(DMatrix::from_column_slice(p, q, sol.as_slice()))
+}
+
+/// What one block contributes.
+#[derive(Debug, Clone)]
+struct BlockResult {
+    lambda_min_q: f64,
+    gershgorin_q: f64,
+    lambda_min_p: f64,
+    lambda_max_p: f64,
+    norm_ph: f64,
+    residual: f64,
+    min_real_eigenvalue_h: Option<f64>,
+}
+
+/// The block-diagonal P, Q of Lemma 1 and the numbers Theorem 1 uses.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LyapunovSummary {
+    pub strategy: PStrategy,
+    /// λ = λ_min(Q) of the Q recomputed as Hᵀ P + P H.
+    pub lambda_min_q: f64,
+    /// The Gershgorin lower bound min_i (Q_ii − Σ_{k≠i} |Q_ik|) of λ_min(Q).
+    pub gershgorin_lower_bound_q: f64,
+    pub lambda_min_p: f64,
+    /// λ_M(P).
+    pub lambda_max_p: f64,
+    /// ‖P‖ (= λ_M(P) for P ≻ 0).
+    pub norm_p: f64,
+    /// ‖P (L ⊗ I_N + B_0)‖.
+    pub norm_ph: f64,
+    /// max_j ‖H_jᵀ P_j + P_j H_j − Q_j‖_F / (2 ‖H_j‖_F ‖P_j‖_F + ‖Q_j‖_F), the normwise
+    /// backward error of the solve (0 for the diagonal strategy, where Q is defined by P).
+    pub relative_residual: f64,
+    /// P ≻ 0 and Q ≻ 0, as Lemma 1 asserts.
+    pub positive_definite: bool,
+    /// Min over blocks of the smallest real part of an eigenvalue of H_j (from the Schur form;
+    /// `None` for the diagonal strategy, which computes no Schur form).
+    pub min_real_eigenvalue_h: Option<f64>,
+}
+
+fn gershgorin_lower(q: &DMatrix<f64>) -> f64 {
+    (0..q.nrows())
+        .map(|i| {
+            let off: f64 = (0..q.ncols())
+                .filter(|&k| k != i)
+                .map(|k| q[(i, k)].abs())
+                .sum();
+            q[(i, i)] - off
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn extremes(m: &DMatrix<f64>) -> (f64, f64) {
+    let ev = m.clone().symmetric_eigenvalues();
+    let lo = ev.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = ev.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    (lo, hi)
+}
+
+fn summarise_block(
+    h: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+    q_target: &DMatrix<f64>,
+    eig: Option<f64>,
+) -> BlockResult {
+    let ph = p * h;
+    let q = ph.transpose() + &ph;
+    let residual = (&q - q_target).norm() / (2.0 * h.norm() * p.norm() + q_target.norm());
+    let (lambda_min_q, _) = extremes(&q);
+    let (lambda_min_p, lambda_max_p) = extremes(p);
+    BlockResult {
+        lambda_min_q,
+        gershgorin_q: gershgorin_lower(&q),
+        lambda_min_p,
+        lambda_max_p,
+        norm_ph: spectral_norm(&ph),
+        residual,
+        min_real_eigenvalue_h: eig,
+    }
+}
+
+/// P_j with Q_j = I.
+fn lyap_block(h: &DMatrix<f64>, block: usize) -> Result<BlockResult, LyapunovError> {
+    let n = h.nrows();
+    let identity = DMatrix::<f64>::identity(n, n);
+    let (p, eig) = solve_lyapunov(h, &identity).ok_or_else(|| {
+        if h.clone().try_schur(f64::EPSILON, 100 * n.max(10)).is_none() {
+            LyapunovError::SchurFailed { block }
+        } else {
+            LyapunovError::Singular { block }
+        }
+    })?;
+    let min_re = eig.iter().cloned().fold(f64::INFINITY, f64::min);
+    Ok(summarise_block(h, &p, &identity, Some(min_re)))
+}
+
+/// P_j = diag(p): maximise t subject to p_i (H_j 1)_i + (H_jᵀ p)_i ≥ t, 0 ≤ p_i ≤ 1.
+/// For a Z-matrix H_j and p > 0 the left side is the Gershgorin margin of row i of
+/// Q_j = H_jᵀ P_j + P_j H_j, so t > 0 certifies λ_min(Q_j) ≥ t.
+fn diagonal_block(h: &DMatrix<f64>, block: usize) -> Result<BlockResult, LyapunovError> {
+    let n = h.nrows();
+    let mut vars = ProblemVariables::new();
+    let p: Vec<_> = (0..n)
+        .map(|_| vars.add(variable().min(0.0).max(1.0)))
+        .collect();
+    let t = vars.add(variable());
+    let row_sums: Vec<f64> = (0..n).map(|i| h.row(i).sum()).collect();
+    let mut model = vars.maximise(t).using(good_lp::clarabel);
+    for i in 0..n {
+        let mut margin = Expression::from(0.0);
+        margin += row_sums[i] * p[i];
+        for k in 0..n {
+            let hki = h[(k, i)];
+            if hki != 0.0 {
+                margin += hki * p[k];
+            }
+        }
+        model = model.with(constraint!(margin - t >= 0.0));
+    }
+    let solution = model.solve().map_err(|e| LyapunovError::LinearProgram {
+        block,
+        message: e.to_string(),
+    })?;
+    let diag = DVector::from_fn(n, |i, _| solution.value(p[i]).max(0.0));
+    let pm = DMatrix::from_diagonal(&diag);
+    let ph = &pm * h;
+    let q = ph.transpose() + &ph;
+    let margin = gershgorin_lower(&q);
+    if margin <= 0.0 || diag.iter().any(|&v| v <= 0.0) {
+        return Err(LyapunovError::NoDiagonalCertificate { block, margin });
+    }
+    Ok(summarise_block(h, &pm, &q, None))
+}
+
+/// Solves Lemma 1 block by block for the chosen strategy.
+pub fn lemma1(network: &Digraph, strategy: PStrategy) -> Result<LyapunovSummary, LyapunovError> {
+    let n = network.players();
+    let results: Vec<BlockResult> = (0..n)
+        .into_par_iter()
+        .map(|j| {
+            let h = network.estimate_block(j);
+            match strategy {
+                PStrategy::Lyap => lyap_block(&h, j),
+                PStrategy::Diagonal => diagonal_block(&h, j),
+            }
+        })
+        .collect::<Result<_, _>>()?;
+    let min = |f: fn(&BlockResult) -> f64| results.iter().map(f).fold(f64::INFINITY, f64::min);
+    let max = |f: fn(&BlockResult) -> f64| results.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+    let lambda_min_q = min(|b| b.lambda_min_q);
+    let lambda_min_p = min(|b| b.lambda_min_p);
+    let lambda_max_p = max(|b| b.lambda_max_p);
+    let min_real_eigenvalue_h = match strategy {
+        PStrategy::Lyap => results
+            .iter()
+            .filter_map(|b| b.min_real_eigenvalue_h)
+            .reduce(f64::min),
+        PStrategy::Diagonal => None,
+    };
+    Ok(LyapunovSummary {
+        strategy,
+        lambda_min_q,
+        gershgorin_lower_bound_q: min(|b| b.gershgorin_q),
+        lambda_min_p,
+        lambda_max_p,
+        norm_p: lambda_max_p,
+        norm_ph: max(|b| b.norm_ph),
+        relative_residual: max(|b| b.residual),
+        positive_definite: lambda_min_p > 0.0 && lambda_min_q > 0.0,
+        min_real_eigenvalue_h,
+    })
+}
+
+/// H = L ⊗ I_N + B_0 is a non-singular M-matrix: it is a Z-matrix by construction, and a
+/// Z-matrix is a non-singular M-matrix iff every diagonal block H_j is, iff every node is
+/// reachable from the pinned out-neighbours of j (Lemma 1 of the paper, block by block).
+pub fn is_nonsingular_m_matrix(network: &Digraph) -> bool {
+    (0..network.players()).all(|j| network.block_is_pinned_everywhere(j))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn kron_solve(a: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> {
+        // vec(AᵀX + XA) = (I ⊗ Aᵀ + Aᵀ ⊗ I) vec(X)
+        let n = a.nrows();
+        let eye = DMatrix::<f64>::identity(n, n);
+        let k = eye.kronecker(&a.transpose()) + a.transpose().kronecker(&eye);
+        let x = k
+            .lu()
+            .solve(&DVector::from_column_slice(c.as_slice()))
+            .unwrap();
+        DMatrix::from_column_slice(n, n, x.as_slice())
+    }
+
+    #[test]
+    fn bartels_stewart_matches_the_kronecker_solve_with_complex_eigenvalues() {
+        // a rotation-dominated stable matrix (complex eigenvalues → 2×2 Schur blocks)
+        let a = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                2.0, -3.0, 0.5, 0.0, 3.0, 2.0, 0.0, 0.1, 0.0, 0.2, 1.0, -4.0, 0.3, 0.0, 4.0, 1.5,
+            ],
+        );
+        let c = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                2.0, 0.1, 0.0, 0.3, 0.1, 1.0, 0.2, 0.0, 0.0, 0.2, 3.0, 0.1, 0.3, 0.0, 0.1, 1.0,
+            ],
+        );
+        let (x, eig) = solve_lyapunov(&a, &c).unwrap();
+        let reference = kron_solve(&a, &c);
+        assert!(
+            (&x - &reference).norm() < 1e-12 * reference.norm(),
+            "{x} vs {reference}"
+        );
+        assert!((a.transpose() * &x + &x * &a - &c).norm() < 1e-12);
+        assert_eq!(eig.len(), 4);
+    }
+
+    #[test]
+    fn scalar_case() {
+        // 2 a x = c
+        let a = DMatrix::from_element(1, 1, 3.0);
+        let c = DMatrix::from_element(1, 1, 1.0);
+        let (x, _) = solve_lyapunov(&a, &c).unwrap();
+        assert!((x[(0, 0)] - 1.0 / 6.0).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,165 @@
+//! Text form of the `bounds` report.
+
+use super::{fmt_num, fmt_opt};
+use crate::audit::bounds::{BoundsReport, StrategyOutcome};
+use crate::game::ConstantsScope;
+use crate::theorem::TheoremReport;
+use std::fmt::Write;
+
+fn theorem_section(out: &mut String, t: &TheoremReport, title: &str) {
+    let _ = writeln!(out, "\n{title}");
+    let _ = writeln!(
+        out,
+        "  C1 = {}  C2 = {}  C3 = {}  C4 = {}  C5 = {}",
+        fmt_num(t.c1),
+        fmt_num(t.c2),
+        fmt_num(t.c3),
+        fmt_num(t.c4),
+        fmt_num(t.c5)
+    );
+    let _ = writeln!(out, "  beta_min  (beta_b)          {}", fmt_opt(t.beta_min));
+    let _ = writeln!(
+        out,
+        "  alpha_max (alpha_b) at beta {}",
+        fmt_opt(t.alpha_max)
+    );
+    let _ = writeln!(
+        out,
+        "  alpha sup over beta         {}",
+        fmt_opt(t.alpha_sup)
+    );
+    let _ = writeln!(
+        out,
+        "  sigma_max                   {}",
+        fmt_opt(t.sigma_max)
+    );
+    let _ = writeln!(
+        out,
+        "  omega1 = {}  omega2 = {}  phi1 = {}  phi2 = {}",
+        fmt_num(t.omega1),
+        fmt_num(t.omega2),
+        fmt_num(t.phi1),
+        fmt_num(t.phi2)
+    );
+    let _ = writeln!(
+        out,
+        "  Theta* = {}  k_v = {}  zeta = {}",
+        fmt_opt(t.theta),
+        fmt_opt(t.k_v),
+        fmt_opt(t.zeta)
+    );
+    let _ = writeln!(
+        out,
+        "  {:<24} {:>14} {:>14} {:>14}  verdict",
+        "condition", "value", "bound", "margin"
+    );
+    for c in &t.conditions {
+        let _ = writeln!(
+            out,
+            "  {:<24} {:>14} {:>14} {:>14}  {}",
+            c.name,
+            fmt_num(c.value),
+            fmt_opt(c.bound),
+            fmt_opt(c.margin),
+            if c.holds { "holds" } else { "FAILS" }
+        );
+    }
+    for (key, why) in &t.null_reasons {
+        let _ = writeln!(out, "  note: {key} is not defined: {why}");
+    }
+    let _ = writeln!(
+        out,
+        "  => {}",
+        if t.admissible {
+            "admissible: every condition holds"
+        } else {
+            "not admissible"
+        }
+    );
+}
+
+/// The readable report of `nse-check bounds`.
+pub fn render_bounds(r: &BoundsReport) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "nse-check bounds: N = {} players, model {}",
+        r.players, r.model
+    );
+    let _ = writeln!(out, "\nGraph");
+    let _ = writeln!(
+        out,
+        "  strongly connected: {}   edges: {}   ||L|| = {}   H = L(x)I + B0 non-singular M-matrix: {}",
+        r.graph.strongly_connected,
+        r.graph.edges,
+        fmt_num(r.graph.laplacian_norm),
+        r.graph.m_matrix
+    );
+    let degrees: Vec<String> = r.graph.in_degree.iter().map(|d| fmt_num(*d)).collect();
+    let _ = writeln!(out, "  in-degrees: [{}]", degrees.join(", "));
+    let _ = writeln!(out, "\nLemma 1 (H^T P + P H = Q), per strategy");
+    let _ = writeln!(
+        out,
+        "  {:<9} {:>13} {:>13} {:>13} {:>13} {:>13} {:>11}",
+        "strategy", "lambda_min(Q)", "lambda_min(P)", "lambda_M(P)", "||P||", "||PH||", "residual"
+    );
+    for s in &r.strategies {
+        match s {
+            StrategyOutcome::Solved(l) => {
+                let mark = if l.strategy == r.lyapunov.strategy {
+                    "*"
+                } else {
+                    " "
+                };
+                let _ = writeln!(
+                    out,
+                    " {mark}{:<9} {:>13} {:>13} {:>13} {:>13} {:>13} {:>11.2e}",
+                    l.strategy.name(),
+                    fmt_num(l.lambda_min_q),
+                    fmt_num(l.lambda_min_p),
+                    fmt_num(l.lambda_max_p),
+                    fmt_num(l.norm_p),
+                    fmt_num(l.norm_ph),
+                    l.relative_residual
+                );
+            }
+            StrategyOutcome::Failed { strategy, error } => {
+                let _ = writeln!(out, "  {:<9} failed: {error}", strategy.name());
+            }
+        }
+    }
+    let _ = writeln!(
+        out,
+        "  (* feeds the theorem; Gershgorin bound of lambda_min(Q): {})",
+        fmt_num(r.lyapunov.gershgorin_lower_bound_q)
+    );
+    let _ = writeln!(out, "\nGame (Assumptions 1 and 2)");
+    let scope = match &r.game.scope {
+        ConstantsScope::Global => "exact, on all of R^N".to_string(),
+        ConstantsScope::ActionBox { .. } => {
+            "certified bounds on the action box only: Theorem 1's global assumptions are not met"
+                .to_string()
+        }
+    };
+    let _ = writeln!(out, "  mu = {}   ({scope})", fmt_num(r.game.mu));
+    if !r.game.assumption_2_holds {
+        let _ = writeln!(out, "  Assumption 2 fails: mu <= 0");
+    }
+    let l: Vec<String> = r.game.lipschitz.iter().map(|v| fmt_num(*v)).collect();
+    let _ = writeln!(out, "  l_i = [{}]", l.join(", "));
+    let _ = writeln!(
+        out,
+        "\nParameters: alpha = {}  beta = {}  eta = {}  kappa = {}  a = {}",
+        fmt_num(r.parameters.alpha),
+        fmt_num(r.parameters.beta),
+        fmt_num(r.parameters.eta),
+        fmt_num(r.parameters.kappa),
+        fmt_num(r.parameters.a)
+    );
+    theorem_section(&mut out, &r.published, "Theorem 1 as published");
+    let _ = writeln!(out, "\nVerdict: {}", r.verdict.to_uppercase());
+    for why in &r.verdict_reasons {
+        let _ = writeln!(out, "  - {why}");
+    }
+    out
+}

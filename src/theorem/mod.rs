@@ -1,0 +1,134 @@
+//! Theorem 1 (convergence) of the paper: the constants C1…C5, the Lyapunov weights φ1, φ2, ζ,
+//! the rates ω1, ω2, Θ*, k_v, and the parameter bounds (alpha_b), (beta_b) and the σ bound,
+//! as published ([`published`]), with a verdict for the configured α, β, σ_i.
+
+pub mod published;
+
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Everything Theorem 1 reads: the game constants, the Lyapunov pair and the parameters.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TheoremInputs {
+    /// N.
+    pub players: usize,
+    /// μ of Assumption 2.
+    pub mu: f64,
+    /// l̄ = max_i l_i (Assumption 1).
+    pub lipschitz_max: f64,
+    /// λ = λ_min(Q).
+    pub lambda: f64,
+    /// ‖P‖.
+    pub norm_p: f64,
+    /// λ_M(P).
+    pub lambda_max_p: f64,
+    /// ‖P (L ⊗ I_N + B_0)‖.
+    pub norm_ph: f64,
+    /// ‖L‖.
+    pub laplacian_norm: f64,
+    pub alpha: f64,
+    pub beta: f64,
+    /// σ_i per player.
+    pub sigma: Vec<f64>,
+    pub eta: f64,
+    pub kappa: f64,
+    pub a: f64,
+    /// min_i c_i.
+    pub c_min: f64,
+}
+
+impl TheoremInputs {
+    /// σ = max_i σ_i.
+    pub fn sigma_max(&self) -> f64 {
+        self.sigma.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// One hypothesis of the theorem checked at the configured parameters.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Condition {
+    /// e.g. `beta > beta_min`, `sigma_3 <= sigma_max`.
+    pub name: String,
+    pub holds: bool,
+    /// Signed distance to the bound, positive when the condition holds (`null` when the bound
+    /// does not exist).
+    pub margin: Option<f64>,
+    /// The configured value.
+    pub value: f64,
+    /// The bound it is compared with (`null` when it does not exist).
+    pub bound: Option<f64>,
+}
+
+/// Theorem 1's numbers at the configured parameters; the same shape for every variant of the
+/// theorem (published, corrected).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TheoremReport {
+    /// `published` or `corrected`.
+    pub variant: &'static str,
+    pub c1: f64,
+    pub c2: f64,
+    pub c3: f64,
+    pub c4: f64,
+    pub c5: f64,
+    pub lambda: f64,
+    /// Lower bound (beta_b) on β.
+    pub beta_min: Option<f64>,
+    /// Upper bound (alpha_b) on α at the configured β.
+    pub alpha_max: Option<f64>,
+    /// sup over β of the α bound (approached as β → ∞, never attained).
+    pub alpha_sup: Option<f64>,
+    /// Upper bound on σ = max_i σ_i.
+    pub sigma_max: Option<f64>,
+    pub omega1: f64,
+    pub omega2: f64,
+    pub phi1: f64,
+    pub phi2: f64,
+    /// Θ* = (ω1 + ω2 − √((ω1 − ω2)² + 4 φ1 φ2)) / 2 when it is positive.
+    pub theta: Option<f64>,
+    /// k_v = min{Θ*, Θ*/λ_M(P), η/2} when Θ* > 0.
+    pub k_v: Option<f64>,
+    /// ζ = 2 φ1 C5 (ln κ − ln a) / (η min_i c_i).
+    pub zeta: Option<f64>,
+    /// Every condition holds.
+    pub admissible: bool,
+    pub conditions: Vec<Condition>,
+    /// Why a number above is `null`.
+    pub null_reasons: BTreeMap<String, String>,
+}
+
+/// `Some(v)` when v is finite.
+pub(crate) fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+/// A condition `value < bound` (strict) or `value <= bound`.
+pub(crate) fn upper_condition(
+    name: String,
+    value: f64,
+    bound: Option<f64>,
+    strict: bool,
+) -> Condition {
+    let holds = match bound {
+        Some(b) if strict => value < b,
+        Some(b) => value <= b,
+        None => false,
+    };
+    Condition {
+        name,
+        holds,
+        margin: bound.map(|b| b - value),
+        value,
+        bound,
+    }
+}
+
+/// A condition `value > bound`.
+pub(crate) fn lower_condition(name: String, value: f64, bound: Option<f64>) -> Condition {
+    Condition {
+        holds: bound.is_some_and(|b| value > b),
+        margin: bound.map(|b| value - b),
+        name,
+        value,
+        bound,
+    }
+}
