@@ -4,7 +4,7 @@
 use crate::config::Problem;
 use crate::game::{game_constants, GameConstants};
 use crate::lyapunov::{is_nonsingular_m_matrix, lemma1, LyapunovSummary, PStrategy};
-use crate::theorem::{published::published, TheoremInputs, TheoremReport};
+use crate::theorem::{corrected::corrected, published::published, TheoremInputs, TheoremReport};
 use crate::Error;
 use serde::Serialize;
 
@@ -54,8 +54,11 @@ pub struct BoundsReport {
     pub strategies: Vec<StrategyOutcome>,
     pub game: GameConstants,
     pub parameters: TheoremInputs,
+    /// Theorem 1 as printed in the paper (unsound for large β, `proofs/ERRATA.md`).
     pub published: TheoremReport,
-    /// `holds` when every condition of the theorem the verdict follows holds, else `fails`.
+    /// Theorem 1 corrected (`proofs/`); the verdict and exit code follow it.
+    pub corrected: TheoremReport,
+    /// `holds` when every condition of the corrected theorem holds, else `fails`.
     pub verdict: &'static str,
     /// Why the verdict fails (empty when it holds).
     pub verdict_reasons: Vec<String>,
@@ -121,11 +124,12 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
         c_min: alg.c.iter().cloned().fold(f64::INFINITY, f64::min),
     };
     let published = published(&parameters);
-    let mut verdict_reasons: Vec<String> = published
+    let corrected = corrected(&parameters);
+    let mut verdict_reasons: Vec<String> = corrected
         .conditions
         .iter()
         .filter(|c| !c.holds)
-        .map(|c| format!("{} fails", c.name))
+        .map(|c| format!("{} fails (corrected Theorem 1)", c.name))
         .collect();
     if !game.exact {
         verdict_reasons.push(
@@ -148,6 +152,7 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
         game,
         parameters,
         published,
+        corrected,
         verdict,
         verdict_reasons,
     })

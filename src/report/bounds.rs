@@ -64,6 +64,9 @@ fn theorem_section(out: &mut String, t: &TheoremReport, title: &str) {
             if c.holds { "holds" } else { "FAILS" }
         );
     }
+    for note in &t.notes {
+        let _ = writeln!(out, "  differs: {note}");
+    }
     for (key, why) in &t.null_reasons {
         let _ = writeln!(out, "  note: {key} is not defined: {why}");
     }
@@ -156,7 +159,16 @@ pub fn render_bounds(r: &BoundsReport) -> String {
         fmt_num(r.parameters.kappa),
         fmt_num(r.parameters.a)
     );
-    theorem_section(&mut out, &r.published, "Theorem 1 as published");
+    theorem_section(
+        &mut out,
+        &r.published,
+        "Theorem 1 as published (its proof drops a factor beta: proofs/ERRATA.md)",
+    );
+    theorem_section(
+        &mut out,
+        &r.corrected,
+        "Theorem 1 corrected (sound; the verdict follows it)",
+    );
     let _ = writeln!(out, "\nVerdict: {}", r.verdict.to_uppercase());
     for why in &r.verdict_reasons {
         let _ = writeln!(out, "  - {why}");

@@ -1,7 +1,9 @@
 //! Theorem 1 (convergence) of the paper: the constants C1…C5, the Lyapunov weights φ1, φ2, ζ,
 //! the rates ω1, ω2, Θ*, k_v, and the parameter bounds (alpha_b), (beta_b) and the σ bound,
-//! as published ([`published`]), with a verdict for the configured α, β, σ_i.
+//! as published ([`published`]) and corrected ([`corrected`], the sound version derived in
+//! `proofs/`), each with a verdict for the configured α, β, σ_i.
 
+pub mod corrected;
 pub mod published;
 
 use serde::Serialize;
@@ -94,6 +96,10 @@ pub struct TheoremReport {
     pub conditions: Vec<Condition>,
     /// Why a number above is `null`.
     pub null_reasons: BTreeMap<String, String>,
+    /// One line per condition or constant that differs from the published theorem (empty, and
+    /// omitted from JSON, for the published variant).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 /// `Some(v)` when v is finite.

@@ -179,5 +179,6 @@ pub fn published(inp: &TheoremInputs) -> TheoremReport {
         admissible,
         conditions,
         null_reasons: reasons,
+        notes: Vec::new(),
     }
 }
