@@ -53,8 +53,15 @@ pub fn phi2(c: &Constants, alpha: f64) -> f64 {
 }
 
 /// Θ* = (ω1 + ω2 − √((ω1 − ω2)² + 4φ1φ2))/2, the smaller root of (ω1 − Θ)(ω2 − Θ) = φ1φ2.
+/// Evaluated as 2(ω1ω2 − φ1φ2)/(ω1 + ω2 + √(…)) when ω1 + ω2 > 0 (the same number without the
+/// cancellation of the printed form when ω1 ≪ ω2).
 pub fn theta_star(omega1: f64, omega2: f64, phi1: f64, phi2: f64) -> f64 {
-    0.5 * (omega1 + omega2 - ((omega1 - omega2).powi(2) + 4.0 * phi1 * phi2).sqrt())
+    let root = ((omega1 - omega2).powi(2) + 4.0 * phi1 * phi2).sqrt();
+    if omega1 + omega2 > 0.0 {
+        2.0 * (omega1 * omega2 - phi1 * phi2) / (omega1 + omega2 + root)
+    } else {
+        0.5 * (omega1 + omega2 - root)
+    }
 }
 
 /// (beta_b): β > (4C2C3 + μC4)/(μλ).

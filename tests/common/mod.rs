@@ -243,6 +243,26 @@ impl Instance {
         let n = self.n();
         DVector::from_fn(n * n, |k, _| v[k % n])
     }
+    /// The block j with the largest ‖P_jH_j‖ and its top singular pair: P_jH_j v = ‖PH‖ u.
+    pub fn top_singular_pair_of_ph(&self) -> (usize, DVector<f64>, DVector<f64>) {
+        let mut best = (0, f64::NEG_INFINITY, DVector::zeros(0), DVector::zeros(0));
+        for j in 0..self.n() {
+            let svd = (&self.p[j] * &self.h[j]).svd(true, true);
+            let (k, &s) = svd
+                .singular_values
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .expect("non-empty");
+            if s > best.1 {
+                let u = svd.u.as_ref().expect("u").column(k).into_owned();
+                let v = svd.v_t.as_ref().expect("v_t").row(k).transpose();
+                best = (j, s, u, v);
+            }
+        }
+        (best.0, best.2, best.3)
+    }
+
     /// ‖H‖ = max_j ‖H_j‖.
     pub fn norm_h(&self) -> f64 {
         self.h.iter().map(spectral_norm).fold(0.0, f64::max)
@@ -394,6 +414,10 @@ pub struct StateDraw {
     pub xi_fraction: Vec<f64>,
     /// δ_i = (1 + slack_i) × the smallest δ_i for which (no_trigger_con) holds.
     pub delta_slack: Vec<f64>,
+    /// Adversarial mode: ε_y = r u and e_y = −t v with (u, v) the top singular pair of the block
+    /// of PH with the largest norm, e_x = 0, so that the cross term 2βε_yᵀPH(1⊗e_x − e_y) of
+    /// (V2_11) equals 2β r t ‖PH‖, its largest value; r = y_scale, t = e_scale.
+    pub aligned: bool,
 }
 
 pub fn state_draw() -> impl Strategy<Value = StateDraw> {
@@ -407,10 +431,22 @@ pub fn state_draw() -> impl Strategy<Value = StateDraw> {
         prop_oneof![Just(0.0), 1e-3f64..0.1, 0.1f64..10.0],
         proptest::collection::vec(0.001f64..0.999, 8),
         proptest::collection::vec(prop_oneof![Just(0.0), 0.0f64..3.0], 8),
+        prop_oneof![2 => Just(false), 1 => Just(true)],
     )
         .prop_map(
-            |(x_fraction, y_noise, y_scale, e_x, e_y, e_scale, xi_fraction, delta_slack)| {
+            |(
+                x_fraction,
+                y_noise,
+                y_scale,
+                e_x,
+                e_y,
+                e_scale,
+                xi_fraction,
+                delta_slack,
+                aligned,
+            )| {
                 StateDraw {
+                    aligned,
                     x_fraction,
                     y_noise,
                     y_scale,
@@ -444,9 +480,23 @@ impl StateDraw {
         let x = DVector::from_fn(n, |i, _| {
             g.lower[i] + self.x_fraction[i] * (g.upper[i] - g.lower[i])
         });
-        let y = DVector::from_fn(n * n, |k, _| x[k % n] + self.y_scale * self.y_noise[k]);
-        let e_x = DVector::from_fn(n, |i, _| self.e_scale * self.e_x[i]);
-        let e_y = DVector::from_fn(n * n, |k, _| self.e_scale * self.e_y[k]);
+        let mut y = DVector::from_fn(n * n, |k, _| x[k % n] + self.y_scale * self.y_noise[k]);
+        let mut e_x = DVector::from_fn(n, |i, _| self.e_scale * self.e_x[i]);
+        let mut e_y = DVector::from_fn(n * n, |k, _| self.e_scale * self.e_y[k]);
+        if self.aligned {
+            let (j, u, v) = inst.top_singular_pair_of_ph();
+            e_x.fill(0.0);
+            for i in 0..n {
+                y[i * n + j] = x[j] + self.y_scale * u[i];
+                e_y[i * n + j] = -self.e_scale * v[i];
+            }
+            for l in (0..n).filter(|&l| l != j) {
+                for i in 0..n {
+                    y[i * n + l] = x[l];
+                    e_y[i * n + l] = 0.0;
+                }
+            }
+        }
         let xi: Vec<f64> = (0..n)
             .map(|i| params.a + self.xi_fraction[i] * (1.0 - params.a))
             .collect();
