@@ -1,1 +1,417 @@
-//! The Nash equilibrium x* as the solution of VI(𝒳, F) (Remark 1). Filled in by issue #3.
+//! The Nash equilibrium x* as the solution of VI(𝒳, F) (Remark 1, (eq: NE_property)), found with
+//! Clarabel and certified.
+//!
+//! **Affine F** (F(x) = M x + b, sym(M) ⪰ 0) on 𝒳 = {x : A x ≤ c}: x* solves the VI iff some
+//! λ ≥ 0 gives M x + b + Aᵀλ = 0, A x ≤ c, λᵀ(c − A x) = 0. On the set
+//! {M x + b + Aᵀλ = 0, A x ≤ c, λ ≥ 0} the convex objective xᵀ sym(M) x + bᵀx + cᵀλ equals
+//! xᵀ(M x + b) + cᵀλ = λᵀ(c − A x) ≥ 0, so its minimum 0 is reached exactly at VI solutions.
+//! Clarabel solves this QP; an active-set polish (solve M_FF x_F = −(b_F + M_FA x_A) on the
+//! free set Clarabel identified, kept only if it lowers the natural residual) takes the answer to
+//! full precision.
+//!
+//! **Nonlinear F**: Josephy–Newton. At x_k, F is linearised to J(x_k)(x − x_k) + F(x_k), that
+//! affine VI is solved as above, and the step is accepted by backtracking on the natural
+//! residual r(x) = ‖x − P_𝒳(x − F(x))‖.
+//!
+//! **Certificate** (Facchinei and Pang, Prop. 1.5.8 / Thm. 2.3.3 style error bound): for F
+//! μ-strongly monotone and L-Lipschitz on 𝒳, every x ∈ 𝒳 satisfies
+//! ‖x − x*‖ ≤ (1 + L)/μ · r(x).
+
+use crate::game::{game_constants, Game, PseudoGradient};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
+};
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+use thiserror::Error;
+
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum EquilibriumError {
+    #[error("Clarabel did not solve the VI: status {status} after {iterations} iterations")]
+    Solver { status: String, iterations: u32 },
+    #[error("Clarabel rejected the problem: {0}")]
+    Setup(String),
+    #[error("the linearised game at x_k has an indefinite symmetric part (λ_min = {lambda_min:.3e}): the QP is not convex")]
+    NotMonotone { lambda_min: f64 },
+    #[error(
+        "Josephy–Newton stalled after {iterations} iterations at natural residual {residual:.3e}"
+    )]
+    NewtonStalled { iterations: usize, residual: f64 },
+}
+
+/// The constraint set 𝒳 = {x : A x ≤ c}.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polyhedron {
+    pub a: DMatrix<f64>,
+    pub c: DVector<f64>,
+}
+
+impl Polyhedron {
+    /// The box [lower, upper] as A = [I; −I], c = [upper; −lower].
+    pub fn from_box(lower: &DVector<f64>, upper: &DVector<f64>) -> Self {
+        let n = lower.len();
+        let mut a = DMatrix::zeros(2 * n, n);
+        let mut c = DVector::zeros(2 * n);
+        for i in 0..n {
+            a[(i, i)] = 1.0;
+            c[i] = upper[i];
+            a[(n + i, i)] = -1.0;
+            c[n + i] = -lower[i];
+        }
+        Self { a, c }
+    }
+}
+
+/// Which bound a player sits on at x*.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Bound {
+    Lower,
+    Upper,
+}
+
+/// x* with the evidence behind it.
+#[derive(Debug, Clone, Serialize)]
+pub struct Equilibrium {
+    /// x*.
+    pub x: Vec<f64>,
+    /// The natural-map residual r = ‖x − P_𝒳(x − F(x))‖.
+    pub residual: f64,
+    /// (1 + L)/μ · r, a bound on ‖x − x*‖; `null` when μ ≤ 0.
+    pub error_bound: Option<f64>,
+    /// The error bound holds (μ > 0 on the region where F was analysed).
+    pub certified: bool,
+    /// Why the answer is not certified (empty when it is).
+    pub uncertified_reason: Option<String>,
+    /// Clarabel's status of the last solve.
+    pub status: String,
+    /// Clarabel's interior-point iterations, summed over every solve.
+    pub iterations: u32,
+    /// Josephy–Newton iterations (0 for an affine F).
+    pub newton_iterations: usize,
+    /// Players (1-based) at a bound of their action set.
+    pub active: Vec<usize>,
+    /// The bound each active player sits on, in the order of `active`.
+    pub active_bounds: Vec<Bound>,
+    /// μ and L used by the error bound.
+    pub mu: f64,
+    pub lipschitz: f64,
+    /// `clarabel_qp` (affine F) or `josephy_newton`.
+    pub method: &'static str,
+}
+
+/// Result of one affine VI solve.
+struct AffineSolution {
+    x: DVector<f64>,
+    status: SolverStatus,
+    iterations: u32,
+}
+
+fn status_name(s: SolverStatus) -> String {
+    format!("{s:?}")
+}
+
+/// Solves VI(𝒳, x ↦ M x + b) with Clarabel (module doc), then polishes on the active set.
+/// `polish_box` gives the box for the active-set polish (`None` for a general polyhedron).
+fn solve_affine_vi(
+    m: &DMatrix<f64>,
+    b: &DVector<f64>,
+    set: &Polyhedron,
+    polish_box: Option<(&DVector<f64>, &DVector<f64>)>,
+) -> Result<AffineSolution, EquilibriumError> {
+    let n = m.nrows();
+    let k = set.a.nrows();
+    let sym = (m + m.transpose()) * 0.5;
+    let lambda_min = sym
+        .clone()
+        .symmetric_eigenvalues()
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
+    let scale = sym.norm().max(1.0);
+    if lambda_min < -1e-12 * scale {
+        return Err(EquilibriumError::NotMonotone { lambda_min });
+    }
+    // variables z = (x, λ) ∈ ℝ^{n+k}; objective ½ zᵀ P z + qᵀ z with P = diag(2 sym(M), 0)
+    let mut pi = Vec::new();
+    let mut pj = Vec::new();
+    let mut pv = Vec::new();
+    for j in 0..n {
+        for i in 0..=j {
+            let v = 2.0 * sym[(i, j)];
+            if v != 0.0 {
+                pi.push(i);
+                pj.push(j);
+                pv.push(v);
+            }
+        }
+    }
+    let p = CscMatrix::new_from_triplets(n + k, n + k, pi, pj, pv);
+    let mut q: Vec<f64> = b.iter().cloned().collect();
+    q.extend(set.c.iter());
+    // rows: [M  Aᵀ] z + s = −b, s ∈ {0}^n;  [A 0] z + s = c, s ≥ 0;  [0 −I] z + s = 0, s ≥ 0
+    let mut ai = Vec::new();
+    let mut aj = Vec::new();
+    let mut av = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            if m[(i, j)] != 0.0 {
+                ai.push(i);
+                aj.push(j);
+                av.push(m[(i, j)]);
+            }
+        }
+        for r in 0..k {
+            if set.a[(r, i)] != 0.0 {
+                ai.push(i);
+                aj.push(n + r);
+                av.push(set.a[(r, i)]);
+            }
+        }
+    }
+    for r in 0..k {
+        for j in 0..n {
+            if set.a[(r, j)] != 0.0 {
+                ai.push(n + r);
+                aj.push(j);
+                av.push(set.a[(r, j)]);
+            }
+        }
+        ai.push(n + k + r);
+        aj.push(n + r);
+        av.push(-1.0);
+    }
+    let a = CscMatrix::new_from_triplets(n + 2 * k, n + k, ai, aj, av);
+    let mut rhs: Vec<f64> = b.iter().map(|v| -v).collect();
+    rhs.extend(set.c.iter());
+    rhs.extend(std::iter::repeat_n(0.0, k));
+    let cones = [ZeroConeT(n), NonnegativeConeT(2 * k)];
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(1e-11)
+        .tol_gap_rel(1e-11)
+        .tol_feas(1e-11)
+        .max_iter(200)
+        .build()
+        .map_err(|e| EquilibriumError::Setup(e.to_string()))?;
+    let mut solver = DefaultSolver::new(&p, &q, &a, &rhs, &cones, settings)
+        .map_err(|e| EquilibriumError::Setup(e.to_string()))?;
+    solver.solve();
+    let status = solver.solution.status;
+    let iterations = solver.solution.iterations;
+    if status != SolverStatus::Solved {
+        return Err(EquilibriumError::Solver {
+            status: status_name(status),
+            iterations,
+        });
+    }
+    let mut x = DVector::from_iterator(n, solver.solution.x.iter().take(n).cloned());
+    if let Some((lower, upper)) = polish_box {
+        x = x.zip_zip_map(lower, upper, |v, l, u| v.clamp(l, u));
+        x = polish_on_active_set(m, b, lower, upper, x);
+    }
+    Ok(AffineSolution {
+        x,
+        status,
+        iterations,
+    })
+}
+
+/// Natural residual of the affine VI on a box.
+fn affine_residual(
+    m: &DMatrix<f64>,
+    b: &DVector<f64>,
+    lo: &DVector<f64>,
+    hi: &DVector<f64>,
+    x: &DVector<f64>,
+) -> f64 {
+    crate::game::natural_residual_of(x, &(m * x + b), lo, hi)
+}
+
+/// Up to three rounds of: fix the coordinates at a bound, solve the free block exactly, keep the
+/// result only if it stays in the box and lowers the natural residual.
+fn polish_on_active_set(
+    m: &DMatrix<f64>,
+    b: &DVector<f64>,
+    lo: &DVector<f64>,
+    hi: &DVector<f64>,
+    mut x: DVector<f64>,
+) -> DVector<f64> {
+    let n = x.len();
+    let mut best = affine_residual(m, b, lo, hi, &x);
+    for _ in 0..3 {
+        let width = (hi - lo).abs().max().max(1.0);
+        let tol = 1e-7 * width;
+        let f = m * &x + b;
+        let at_bound: Vec<Option<f64>> = (0..n)
+            .map(|i| {
+                if x[i] - lo[i] <= tol && f[i] >= 0.0 {
+                    Some(lo[i])
+                } else if hi[i] - x[i] <= tol && f[i] <= 0.0 {
+                    Some(hi[i])
+                } else {
+                    None
+                }
+            })
+            .collect();
+        let free: Vec<usize> = (0..n).filter(|&i| at_bound[i].is_none()).collect();
+        let mut candidate = x.clone();
+        for i in 0..n {
+            if let Some(v) = at_bound[i] {
+                candidate[i] = v;
+            }
+        }
+        if !free.is_empty() {
+            let mff = DMatrix::from_fn(free.len(), free.len(), |r, c| m[(free[r], free[c])]);
+            let rhs = DVector::from_fn(free.len(), |r, _| {
+                let i = free[r];
+                let mut s = -b[i];
+                for j in 0..n {
+                    if at_bound[j].is_some() {
+                        s -= m[(i, j)] * candidate[j];
+                    }
+                }
+                s
+            });
+            let Some(sol) = mff.lu().solve(&rhs) else {
+                return x;
+            };
+            for (r, &i) in free.iter().enumerate() {
+                candidate[i] = sol[r];
+            }
+        }
+        let inside = (0..n).all(|i| candidate[i] >= lo[i] && candidate[i] <= hi[i]);
+        let r = affine_residual(m, b, lo, hi, &candidate);
+        if inside && r < best {
+            best = r;
+            x = candidate;
+        } else {
+            break;
+        }
+        if best == 0.0 {
+            break;
+        }
+    }
+    x
+}
+
+/// Finds and certifies the Nash equilibrium of `game`.
+pub fn solve(game: &Game) -> Result<Equilibrium, EquilibriumError> {
+    let constants = game_constants(game);
+    let set = Polyhedron::from_box(&game.lower, &game.upper);
+    let (x, status, iterations, newton_iterations, method) = match game.cost.affine() {
+        Some((m, b)) => {
+            let s = solve_affine_vi(&m, &b, &set, Some((&game.lower, &game.upper)))?;
+            (s.x, s.status, s.iterations, 0, "clarabel_qp")
+        }
+        None => {
+            let (x, status, its, newton) = josephy_newton(game, &set)?;
+            (x, status, its, newton, "josephy_newton")
+        }
+    };
+    let residual = game.natural_residual(&x);
+    let mu = constants.mu;
+    let lipschitz = constants.lipschitz_of_f;
+    let (error_bound, certified, uncertified_reason) = if mu > 0.0 {
+        (Some((1.0 + lipschitz) / mu * residual), true, None)
+    } else {
+        (
+            None,
+            false,
+            Some(format!(
+                "μ = {mu:.6e} ≤ 0 on {}: the NE may not be unique and no error bound holds",
+                if constants.exact {
+                    "ℝ^N"
+                } else {
+                    "the action box"
+                }
+            )),
+        )
+    };
+    let width = (&game.upper - &game.lower).abs().max().max(1.0);
+    let tol = 1e-9 * width;
+    let mut active = Vec::new();
+    let mut active_bounds = Vec::new();
+    for i in 0..x.len() {
+        if x[i] - game.lower[i] <= tol {
+            active.push(i + 1);
+            active_bounds.push(Bound::Lower);
+        } else if game.upper[i] - x[i] <= tol {
+            active.push(i + 1);
+            active_bounds.push(Bound::Upper);
+        }
+    }
+    Ok(Equilibrium {
+        x: x.iter().cloned().collect(),
+        residual,
+        error_bound,
+        certified,
+        uncertified_reason,
+        status: status_name(status),
+        iterations,
+        newton_iterations,
+        active,
+        active_bounds,
+        mu,
+        lipschitz,
+        method,
+    })
+}
+
+/// Josephy–Newton from the midpoint of the box, with backtracking on the natural residual.
+fn josephy_newton(
+    game: &Game,
+    set: &Polyhedron,
+) -> Result<(DVector<f64>, SolverStatus, u32, usize), EquilibriumError> {
+    let mut x = (&game.lower + &game.upper) * 0.5;
+    let mut r = game.natural_residual(&x);
+    let scale = game.cost.pseudo_gradient(&x).norm().max(1.0);
+    let target = 1e-13 * scale;
+    let mut total_iterations = 0;
+    let mut status = SolverStatus::Unsolved;
+    const MAX_NEWTON: usize = 60;
+    for k in 0..MAX_NEWTON {
+        if r <= target {
+            return Ok((x, status, total_iterations, k));
+        }
+        let j = game.cost.jacobian(&x);
+        let f = game.cost.pseudo_gradient(&x);
+        // linearisation: F_k(z) = J z + (F(x_k) − J x_k)
+        let offset = &f - &j * &x;
+        let s = solve_affine_vi(&j, &offset, set, Some((&game.lower, &game.upper)))?;
+        total_iterations += s.iterations;
+        status = s.status;
+        let direction = &s.x - &x;
+        let mut t = 1.0;
+        let mut accepted = false;
+        while t > 1e-10 {
+            let trial = &x + &direction * t;
+            let rt = game.natural_residual(&trial);
+            if rt <= (1.0 - 1e-4 * t) * r {
+                x = trial;
+                r = rt;
+                accepted = true;
+                break;
+            }
+            t *= 0.5;
+        }
+        if !accepted {
+            if r <= 1e-9 * scale {
+                return Ok((x, status, total_iterations, k + 1));
+            }
+            return Err(EquilibriumError::NewtonStalled {
+                iterations: k + 1,
+                residual: r,
+            });
+        }
+    }
+    if r <= 1e-9 * scale {
+        Ok((x, status, total_iterations, MAX_NEWTON))
+    } else {
+        Err(EquilibriumError::NewtonStalled {
+            iterations: MAX_NEWTON,
+            residual: r,
+        })
+    }
+}

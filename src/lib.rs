@@ -25,6 +25,10 @@ pub enum Error {
     Config(#[from] config::ConfigError),
     #[error(transparent)]
     Lyapunov(#[from] lyapunov::LyapunovError),
+    #[error("Nash equilibrium: {0}")]
+    Equilibrium(#[from] equilibrium::EquilibriumError),
+    #[error("{0}")]
+    Argument(String),
     #[error("computation failed: {0}")]
     Computation(String),
     #[error("cannot write {path}: {message}")]

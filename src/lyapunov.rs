@@ -158,6 +158,7 @@ fn small_sylvester(a: &DMatrix<f64>, b: &DMatrix<f64>, r: &DMatrix<f64>) -> Opti
 /// What one block contributes.
 #[derive(Debug, Clone)]
 struct BlockResult {
+    p: DMatrix<f64>,
     lambda_min_q: f64,
     gershgorin_q: f64,
     lambda_min_p: f64,
@@ -223,6 +224,7 @@ fn summarise_block(
     let (lambda_min_q, _) = extremes(&q);
     let (lambda_min_p, lambda_max_p) = extremes(p);
     BlockResult {
+        p: p.clone(),
         lambda_min_q,
         gershgorin_q: gershgorin_lower(&q),
         lambda_min_p,
@@ -288,6 +290,15 @@ fn diagonal_block(h: &DMatrix<f64>, block: usize) -> Result<BlockResult, Lyapuno
 
 /// Solves Lemma 1 block by block for the chosen strategy.
 pub fn lemma1(network: &Digraph, strategy: PStrategy) -> Result<LyapunovSummary, LyapunovError> {
+    lemma1_with_blocks(network, strategy).map(|(summary, _)| summary)
+}
+
+/// [`lemma1`], also returning the blocks P_j (P_j acts on the estimates y_{1j}, …, y_{Nj} of
+/// player j): V2 = ε_yᵀ P ε_y = Σ_j ε_{y,·j}ᵀ P_j ε_{y,·j}.
+pub fn lemma1_with_blocks(
+    network: &Digraph,
+    strategy: PStrategy,
+) -> Result<(LyapunovSummary, Vec<DMatrix<f64>>), LyapunovError> {
     let n = network.players();
     let results: Vec<BlockResult> = (0..n)
         .into_par_iter()
@@ -311,7 +322,7 @@ pub fn lemma1(network: &Digraph, strategy: PStrategy) -> Result<LyapunovSummary,
             .reduce(f64::min),
         PStrategy::Diagonal => None,
     };
-    Ok(LyapunovSummary {
+    let summary = LyapunovSummary {
         strategy,
         lambda_min_q,
         gershgorin_lower_bound_q: min(|b| b.gershgorin_q),
@@ -322,7 +333,19 @@ pub fn lemma1(network: &Digraph, strategy: PStrategy) -> Result<LyapunovSummary,
         relative_residual: max(|b| b.residual),
         positive_definite: lambda_min_p > 0.0 && lambda_min_q > 0.0,
         min_real_eigenvalue_h,
-    })
+    };
+    Ok((summary, results.into_iter().map(|b| b.p).collect()))
+}
+
+/// V2 = ε_yᵀ P ε_y for block-diagonal P, with `estimates[i][j]` = y_ij and ε_{y,ij} = y_ij − x_j.
+pub fn quadratic_form_v2(p_blocks: &[DMatrix<f64>], estimates: &[Vec<f64>], x: &[f64]) -> f64 {
+    let n = x.len();
+    let mut total = 0.0;
+    for (j, p) in p_blocks.iter().enumerate() {
+        let e = DVector::from_fn(n, |i, _| estimates[i][j] - x[j]);
+        total += e.dot(&(p * &e));
+    }
+    total
 }
 
 /// H = L ⊗ I_N + B_0 is a non-singular M-matrix: it is a Z-matrix by construction, and a

@@ -31,6 +31,17 @@ enum Command {
         /// The P that feeds the theorem.
         #[arg(long, value_enum, default_value_t = PStrategy::Lyap)]
         p_strategy: PStrategy,
+        /// Accuracy for the guaranteed time to reach ||x(t) - x*|| <= epsilon.
+        #[arg(long, default_value_t = 1e-3)]
+        epsilon: f64,
+    },
+    /// The Nash equilibrium x*, solved as VI(X, F) with Clarabel, with its certificate.
+    Ne {
+        /// The game file.
+        file: PathBuf,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -40,20 +51,27 @@ fn run(cli: Cli) -> Result<i32, nse_check::Error> {
             file,
             json,
             p_strategy,
+            epsilon,
         } => {
+            let options = BoundsOptions::new(p_strategy, epsilon)?;
             let problem = Problem::from_path(&file)?;
-            let r = bounds(
-                &problem,
-                &BoundsOptions {
-                    strategy: p_strategy,
-                },
-            )?;
+            let r = bounds(&problem, &options)?;
             if json {
                 println!("{}", report::to_json(&r)?);
             } else {
                 print!("{}", report::render_bounds(&r));
             }
             Ok(r.exit_code())
+        }
+        Command::Ne { file, json } => {
+            let problem = Problem::from_path(&file)?;
+            let e = nse_check::equilibrium::solve(&problem.game)?;
+            if json {
+                println!("{}", report::to_json(&e)?);
+            } else {
+                print!("{}", report::render_ne(&e));
+            }
+            Ok(if e.certified { 0 } else { 1 })
         }
     }
 }

@@ -2,10 +2,16 @@
 //! Theorem 1's bounds with a verdict for the configured α, β and σ_i.
 
 use crate::config::Problem;
+use crate::equilibrium::{self, Equilibrium};
 use crate::game::{game_constants, GameConstants};
-use crate::lyapunov::{is_nonsingular_m_matrix, lemma1, LyapunovSummary, PStrategy};
-use crate::theorem::{published::published, TheoremInputs, TheoremReport};
+use crate::lyapunov::{
+    is_nonsingular_m_matrix, lemma1_with_blocks, quadratic_form_v2, LyapunovSummary, PStrategy,
+};
+use crate::theorem::{
+    lyapunov_value, published::published, time_to_accuracy, TheoremInputs, TheoremReport,
+};
 use crate::Error;
+use nalgebra::DMatrix;
 use serde::Serialize;
 
 /// Options of `nse-check bounds`.
@@ -13,14 +19,40 @@ use serde::Serialize;
 pub struct BoundsOptions {
     /// The P that feeds the theorem.
     pub strategy: PStrategy,
+    /// ε of the guaranteed time to ‖x(t) − x*‖ ≤ ε.
+    pub epsilon: f64,
+}
+
+impl BoundsOptions {
+    pub fn new(strategy: PStrategy, epsilon: f64) -> Result<Self, Error> {
+        if !(epsilon.is_finite() && epsilon > 0.0) {
+            return Err(Error::Argument(format!(
+                "--epsilon must be a finite number > 0, got {epsilon}"
+            )));
+        }
+        Ok(Self { strategy, epsilon })
+    }
 }
 
 impl Default for BoundsOptions {
     fn default() -> Self {
         Self {
             strategy: PStrategy::Lyap,
+            epsilon: 1e-3,
         }
     }
+}
+
+/// The time after which Theorem 1 guarantees ‖x(t) − x*‖ ≤ ε.
+#[derive(Debug, Clone, Serialize)]
+pub struct Guarantee {
+    pub epsilon: f64,
+    /// V(0) = φ2‖x(0) − x*‖² + φ1 ε_y(0)ᵀPε_y(0) + ζ N δ0, from `[simulation]` x0, y0.
+    pub v0: Option<f64>,
+    /// t_ε = ln(V(0)/(φ2 ε²))/k_v.
+    pub time: Option<f64>,
+    /// Why `time` is `null`.
+    pub reason: Option<String>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -55,6 +87,11 @@ pub struct BoundsReport {
     pub game: GameConstants,
     pub parameters: TheoremInputs,
     pub published: TheoremReport,
+    /// x* (null when it could not be computed, see `equilibrium_error`).
+    pub equilibrium: Option<Equilibrium>,
+    pub equilibrium_error: Option<String>,
+    /// Time to accuracy ε under the theorem the verdict follows.
+    pub guarantee: Guarantee,
     /// `holds` when every condition of the theorem the verdict follows holds, else `fails`.
     pub verdict: &'static str,
     /// Why the verdict fails (empty when it holds).
@@ -85,10 +122,10 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
     let mut strategies = Vec::new();
     let mut selected = None;
     for strategy in [PStrategy::Lyap, PStrategy::Diagonal] {
-        match lemma1(network, strategy) {
-            Ok(summary) => {
+        match lemma1_with_blocks(network, strategy) {
+            Ok((summary, blocks)) => {
                 if strategy == options.strategy {
-                    selected = Some(summary.clone());
+                    selected = Some((summary.clone(), blocks));
                 }
                 strategies.push(StrategyOutcome::Solved(summary));
             }
@@ -99,7 +136,7 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
             }),
         }
     }
-    let lyapunov =
+    let (lyapunov, p_blocks) =
         selected.ok_or_else(|| Error::Computation("no Lyapunov pair was computed".into()))?;
     let game = game_constants(&problem.game);
     let alg = &problem.algorithm;
@@ -139,6 +176,18 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
     } else {
         "fails"
     };
+    let (equilibrium, equilibrium_error) = match equilibrium::solve(&problem.game) {
+        Ok(e) => (Some(e), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    let guarantee = guarantee(
+        problem,
+        &published,
+        verdict == "holds",
+        equilibrium.as_ref(),
+        &p_blocks,
+        options.epsilon,
+    );
     Ok(BoundsReport {
         players: problem.players(),
         model: problem.game.cost.name(),
@@ -148,7 +197,52 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
         game,
         parameters,
         published,
+        equilibrium,
+        equilibrium_error,
+        guarantee,
         verdict,
         verdict_reasons,
     })
+}
+
+/// t_ε from k_v and V(0), when the verdict holds and x*, x0 and y0 are known.
+fn guarantee(
+    problem: &Problem,
+    theorem: &TheoremReport,
+    holds: bool,
+    equilibrium: Option<&Equilibrium>,
+    p_blocks: &[DMatrix<f64>],
+    epsilon: f64,
+) -> Guarantee {
+    let fail = |v0: Option<f64>, reason: &str| Guarantee {
+        epsilon,
+        v0,
+        time: None,
+        reason: Some(reason.to_string()),
+    };
+    let Some(sim) = &problem.simulation else {
+        return fail(
+            None,
+            "no [simulation] table: x(0) and y(0) are needed for V(0)",
+        );
+    };
+    let Some(eq) = equilibrium else {
+        return fail(None, "x* could not be computed");
+    };
+    let v1: f64 = sim.x0.iter().zip(&eq.x).map(|(a, b)| (a - b).powi(2)).sum();
+    let v2 = quadratic_form_v2(p_blocks, &sim.y0, &sim.x0);
+    let delta_sum = problem.algorithm.delta0 * problem.players() as f64;
+    let v0 = lyapunov_value(theorem, v1, v2, delta_sum);
+    if !holds {
+        return fail(v0, "the verdict fails: Theorem 1 guarantees nothing");
+    }
+    match (theorem.k_v, v0) {
+        (Some(k_v), Some(v0)) => Guarantee {
+            epsilon,
+            v0: Some(v0),
+            time: Some(time_to_accuracy(k_v, theorem.phi2, v0, epsilon)),
+            reason: None,
+        },
+        _ => fail(v0, "k_v or ζ is not defined"),
+    }
 }

@@ -204,7 +204,7 @@ impl Problem {
                 .map(|s| line_of(text, s.start))
                 .or_else(|| locator.line(&key));
             ConfigError::Invalid {
-                key: if key == "." { "game.toml".into() } else { key },
+                key: if key == "." { "top level".into() } else { key },
                 line,
                 message: inner.message().trim().to_string(),
             }

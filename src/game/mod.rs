@@ -115,8 +115,34 @@ impl Game {
     }
 
     /// The natural map residual ‖x − P_𝒳(x − F(x))‖, zero exactly at the NE (eq: NE_property).
+    ///
+    /// Coordinate by coordinate it is F_i(x) where x_i − F_i(x) stays in [lower_i, upper_i] and
+    /// x_i minus the bound it is clamped to otherwise; F_i is used directly so that a tiny
+    /// residual is not lost to cancellation in x_i − (x_i − F_i).
     pub fn natural_residual(&self, x: &DVector<f64>) -> f64 {
         let f = self.cost.pseudo_gradient(x);
-        (x - self.project(&(x - f))).norm()
+        natural_residual_of(x, &f, &self.lower, &self.upper)
     }
+}
+
+/// ‖x − P_[lower, upper](x − f)‖ evaluated without cancellation (see [`Game::natural_residual`]).
+pub fn natural_residual_of(
+    x: &DVector<f64>,
+    f: &DVector<f64>,
+    lower: &DVector<f64>,
+    upper: &DVector<f64>,
+) -> f64 {
+    let mut sum = 0.0;
+    for i in 0..x.len() {
+        let step = x[i] - f[i];
+        let r = if step < lower[i] {
+            x[i] - lower[i]
+        } else if step > upper[i] {
+            x[i] - upper[i]
+        } else {
+            f[i]
+        };
+        sum += r * r;
+    }
+    sum.sqrt()
 }

@@ -157,6 +157,48 @@ pub fn render_bounds(r: &BoundsReport) -> String {
         fmt_num(r.parameters.a)
     );
     theorem_section(&mut out, &r.published, "Theorem 1 as published");
+    let _ = writeln!(out, "\nNash equilibrium");
+    match (&r.equilibrium, &r.equilibrium_error) {
+        (Some(e), _) => {
+            let xs: Vec<String> = e.x.iter().map(|v| format!("{v:.6}")).collect();
+            let _ = writeln!(
+                out,
+                "  x* = [{}]   residual {:.2e}   error bound {}   {}",
+                xs.join(", "),
+                e.residual,
+                fmt_opt(e.error_bound),
+                if e.certified {
+                    "certified"
+                } else {
+                    "UNCERTIFIED"
+                }
+            );
+        }
+        (None, Some(err)) => {
+            let _ = writeln!(out, "  not computed: {err}");
+        }
+        (None, None) => {}
+    }
+    let g = &r.guarantee;
+    match g.time {
+        Some(t) => {
+            let _ = writeln!(
+                out,
+                "  guaranteed ||x(t) - x*|| <= {} for t >= {} (V(0) = {})",
+                fmt_num(g.epsilon),
+                fmt_num(t),
+                fmt_opt(g.v0)
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "  time to ||x(t) - x*|| <= {}: none ({})",
+                fmt_num(g.epsilon),
+                g.reason.as_deref().unwrap_or("not computed")
+            );
+        }
+    }
     let _ = writeln!(out, "\nVerdict: {}", r.verdict.to_uppercase());
     for why in &r.verdict_reasons {
         let _ = writeln!(out, "  - {why}");

@@ -1,8 +1,10 @@
 //! Rendering of reports: readable text tables; JSON is the serde form of the same types.
 
 mod bounds;
+mod ne;
 
 pub use bounds::render_bounds;
+pub use ne::render_ne;
 
 use serde::Serialize;
 

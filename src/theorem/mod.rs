@@ -132,3 +132,16 @@ pub(crate) fn lower_condition(name: String, value: f64, bound: Option<f64>) -> C
         bound,
     }
 }
+
+/// V = φ2 V1 + φ1 V2 + ζ Σ_i δ_i of (Lyapunov).
+pub fn lyapunov_value(report: &TheoremReport, v1: f64, v2: f64, delta_sum: f64) -> Option<f64> {
+    report
+        .zeta
+        .map(|zeta| report.phi2 * v1 + report.phi1 * v2 + zeta * delta_sum)
+}
+
+/// The time after which (eq: exp_convergence) guarantees ‖x(t) − x*‖ ≤ ε: from
+/// φ2‖ε_x‖² ≤ V(t) ≤ V(0) e^{−k_v t}, t_ε = max(0, ln(V(0)/(φ2 ε²)) / k_v).
+pub fn time_to_accuracy(k_v: f64, phi2: f64, v0: f64, epsilon: f64) -> f64 {
+    ((v0 / (phi2 * epsilon * epsilon)).ln() / k_v).max(0.0)
+}

@@ -1,0 +1,67 @@
+//! Text form of the `ne` report.
+
+use super::{fmt_num, fmt_opt};
+use crate::equilibrium::{Bound, Equilibrium};
+use std::fmt::Write;
+
+/// The readable report of `nse-check ne`.
+pub fn render_ne(e: &Equilibrium) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "nse-check ne: Nash equilibrium as the solution of VI(X, F) ({})",
+        e.method
+    );
+    let _ = writeln!(out, "\n  player  x*");
+    for (i, x) in e.x.iter().enumerate() {
+        let mark = match e.active.iter().position(|&p| p == i + 1) {
+            Some(k) => match e.active_bounds[k] {
+                Bound::Lower => "  (at lower bound)",
+                Bound::Upper => "  (at upper bound)",
+            },
+            None => "",
+        };
+        let _ = writeln!(out, "  {:>6}  {:.9}{mark}", i + 1, x);
+    }
+    let _ = writeln!(out, "\nCertificate");
+    let _ = writeln!(
+        out,
+        "  natural residual ||x - P_X(x - F(x))||  {:.3e}",
+        e.residual
+    );
+    let _ = writeln!(
+        out,
+        "  error bound (1 + L)/mu * r              {}",
+        fmt_opt(e.error_bound)
+    );
+    let _ = writeln!(
+        out,
+        "  mu = {}   L = {}",
+        fmt_num(e.mu),
+        fmt_num(e.lipschitz)
+    );
+    let _ = writeln!(
+        out,
+        "  Clarabel: {} after {} interior-point iterations{}",
+        e.status,
+        e.iterations,
+        if e.newton_iterations > 0 {
+            format!(" over {} Josephy-Newton steps", e.newton_iterations)
+        } else {
+            String::new()
+        }
+    );
+    let _ = writeln!(
+        out,
+        "  => {}",
+        if e.certified {
+            "certified".to_string()
+        } else {
+            format!(
+                "UNCERTIFIED: {}",
+                e.uncertified_reason.as_deref().unwrap_or("no error bound")
+            )
+        }
+    );
+    out
+}

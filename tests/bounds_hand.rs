@@ -1,0 +1,148 @@
+//! Every number of `bounds` on a two-player case computed by hand.
+//!
+//! Graph: 1 ↔ 2 with unit weights: L = [[1, −1], [−1, 1]], ‖L‖ = 2,
+//! H_1 = L + diag(0, 1) = [[1, −1], [−1, 2]], H_2 = L + diag(1, 0) = [[2, −1], [−1, 1]].
+//! Both blocks are symmetric, so HᵀP + PH = I is solved by P = H⁻¹/2:
+//! eig(H_j) = (3 ± √5)/2, eig(P_j) = 1/(2 eig(H_j)) = (3 ∓ √5)/4, and P_j H_j = I/2.
+//! Game: M = [[2, 1], [0, 3]], sym(M) = [[2, ½], [½, 3]], μ = 5/2 − 1/√2, l = (√5, 3).
+
+mod common;
+
+use nse_check::audit::{bounds, BoundsOptions};
+use nse_check::config::Problem;
+use nse_check::lyapunov::PStrategy;
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * (1.0 + b.abs())
+}
+
+#[test]
+fn every_bounds_number_on_the_two_player_case() {
+    let problem = Problem::from_toml_str(common::TWO_PLAYER).unwrap();
+    let r = bounds(&problem, &BoundsOptions::default()).unwrap();
+    let s5 = 5f64.sqrt();
+    let s2 = 2f64.sqrt();
+
+    assert!(r.graph.strongly_connected && r.graph.m_matrix);
+    assert_eq!(r.graph.in_degree, vec![1.0, 1.0]);
+    assert!(close(r.graph.laplacian_norm, 2.0));
+
+    let l = &r.lyapunov;
+    assert!(close(l.lambda_min_q, 1.0));
+    assert!(close(l.lambda_max_p, (3.0 + s5) / 4.0));
+    assert!(close(l.lambda_min_p, (3.0 - s5) / 4.0));
+    assert!(close(l.norm_p, (3.0 + s5) / 4.0));
+    assert!(close(l.norm_ph, 0.5));
+    assert!(l.relative_residual < 1e-15);
+    let min_eig_h = l.min_real_eigenvalue_h.unwrap();
+    assert!(close(min_eig_h, (3.0 - s5) / 2.0));
+
+    let mu = 2.5 - 1.0 / s2;
+    assert!(close(r.game.mu, mu));
+    assert!(close(r.game.lipschitz[0], s5));
+    assert!(close(r.game.lipschitz[1], 3.0));
+
+    // Theorem 1 with N = 2, l̄ = 3, ‖P‖ = (3 + √5)/4, ‖PH‖ = ½, λ = 1
+    let t = &r.published;
+    let (c1, c2, c3, c4, c5) = (3.0 * s2, 3.0, s2 * (3.0 + s5) / 4.0, s2, s2);
+    assert!(close(t.c1, c1) && close(t.c2, c2) && close(t.c3, c3));
+    assert!(close(t.c4, c4) && close(t.c5, c5));
+    let beta_min = (4.0 * c2 * c3 + mu * c4) / mu;
+    assert!(close(t.beta_min.unwrap(), beta_min));
+    let (alpha, beta) = (0.05, 100.0);
+    let alpha_max = (2.0 * mu * beta - 8.0 * c2 * c3 - 2.0 * mu * c4)
+        / (8.0 * c1 * c2 * c3 + 4.0 * mu * c2 * c3 + beta * c1 * c1 - c1 * c1 * c4);
+    assert!(close(t.alpha_max.unwrap(), alpha_max));
+    assert!(close(t.alpha_sup.unwrap(), 2.0 * mu / (c1 * c1)));
+    assert!(close(t.sigma_max.unwrap(), 1.0 / 16.0));
+    let omega1 = 2.0 * (2.0 * alpha * mu - alpha * alpha * c1 * c1) / (2.0 + alpha * c1);
+    let omega2 = beta - 2.0 * alpha * c2 * c3 - c4;
+    let phi1 = 2.0 * alpha * c2;
+    let phi2 = 2.0 * c3 * (2.0 + alpha * c1);
+    assert!(close(t.omega1, omega1) && close(t.omega2, omega2));
+    assert!(close(t.phi1, phi1) && close(t.phi2, phi2));
+    let theta = (omega1 + omega2 - ((omega1 - omega2).powi(2) + 4.0 * phi1 * phi2).sqrt()) / 2.0;
+    assert!(close(t.theta.unwrap(), theta));
+    // (ω1 − Θ*)(ω2 − Θ*) = φ1φ2
+    assert!(((omega1 - theta) * (omega2 - theta) - phi1 * phi2).abs() < 1e-9);
+    let k_v = theta.min(theta / ((3.0 + s5) / 4.0)).min(5.0);
+    assert!(close(t.k_v.unwrap(), k_v));
+    let zeta = 2.0 * phi1 * c5 * (1.075f64.ln() - 0.05f64.ln()) / 10.0;
+    assert!(close(t.zeta.unwrap(), zeta));
+
+    assert!(t.admissible);
+    assert_eq!(r.verdict, "holds");
+    assert_eq!(r.exit_code(), 0);
+    let margin = |name: &str| {
+        t.conditions
+            .iter()
+            .find(|c| c.name == name)
+            .unwrap()
+            .margin
+            .unwrap()
+    };
+    assert!(close(margin("beta > beta_min"), beta - beta_min));
+    assert!(close(margin("alpha < alpha_max"), alpha_max - alpha));
+    assert!(close(margin("sigma_1 <= sigma_max"), 1.0 / 16.0 - 0.05));
+}
+
+#[test]
+fn diagonal_strategy_on_the_two_player_case() {
+    // LP for H_1: max t s.t. p1 − p2 ≥ t, 3 p2 − p1 ≥ t, p ≤ 1  →  p = (1, ½), t = ½.
+    // Q_1 = H_1ᵀP + PH_1 = [[2, −3/2], [−3/2, 2]]: λ_min = ½ = Gershgorin bound.
+    // P H_1 = [[1, −1], [−½, 1]]: ‖PH_1‖² = λ_max([[5/4, −3/2], [−3/2, 2]]) = (13/4 + √(9/16 + 9))/2.
+    let problem = Problem::from_toml_str(common::TWO_PLAYER).unwrap();
+    let options = BoundsOptions::new(PStrategy::Diagonal, 1e-3).unwrap();
+    let r = bounds(&problem, &options).unwrap();
+    let l = &r.lyapunov;
+    assert_eq!(l.strategy, PStrategy::Diagonal);
+    assert!((l.lambda_min_q - 0.5).abs() < 1e-7, "{}", l.lambda_min_q);
+    assert!((l.gershgorin_lower_bound_q - 0.5).abs() < 1e-7);
+    assert!((l.norm_p - 1.0).abs() < 1e-7);
+    assert!((l.lambda_min_p - 0.5).abs() < 1e-7);
+    let norm_ph = ((13.0 / 4.0 + (9.0f64 / 16.0 + 9.0).sqrt()) / 2.0).sqrt();
+    assert!(
+        (l.norm_ph - norm_ph).abs() < 1e-6,
+        "{} vs {norm_ph}",
+        l.norm_ph
+    );
+    assert_eq!(l.relative_residual, 0.0);
+}
+
+#[test]
+fn time_to_accuracy_follows_from_k_v_and_v0() {
+    let problem = Problem::from_toml_str(common::TWO_PLAYER).unwrap();
+    let r = bounds(
+        &problem,
+        &BoundsOptions::new(PStrategy::Lyap, 1e-3).unwrap(),
+    )
+    .unwrap();
+    let g = &r.guarantee;
+    let t = &r.published;
+    let v0 = g.v0.unwrap();
+    let time = g.time.unwrap();
+    // by definition φ2 ε² e^{k_v t} = V(0) at t_ε
+    let reached = v0 * (-t.k_v.unwrap() * time).exp() / t.phi2;
+    assert!((reached.sqrt() - 1e-3).abs() < 1e-12, "{reached}");
+    // and a smaller ε takes longer
+    let r2 = bounds(
+        &problem,
+        &BoundsOptions::new(PStrategy::Lyap, 1e-6).unwrap(),
+    )
+    .unwrap();
+    assert!(r2.guarantee.time.unwrap() > time);
+}
+
+#[test]
+fn the_papers_example_is_not_covered_by_the_published_theorem() {
+    let problem =
+        Problem::from_path(std::path::Path::new("examples/spectrum_access.toml")).unwrap();
+    let r = bounds(&problem, &BoundsOptions::default()).unwrap();
+    assert_eq!(r.verdict, "fails");
+    assert_eq!(r.exit_code(), 1);
+    let t = &r.published;
+    // β = 1.5 is far below β_min, so (alpha_b) admits no α and the reason says so
+    assert!(t.beta_min.unwrap() > 100.0);
+    assert!(t.alpha_max.is_none());
+    assert!(t.null_reasons.contains_key("alpha_max"));
+}
