@@ -187,11 +187,10 @@ fn solve_affine_vi(
     rhs.extend(set.c.iter());
     rhs.extend(std::iter::repeat_n(0.0, k));
     let cones = [ZeroConeT(n), NonnegativeConeT(2 * k)];
+    // Clarabel's default tolerances (1e-8): its answer fixes the active set, the polish below
+    // gives the digits, and the certificate is computed from the final x independently.
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
-        .tol_gap_abs(1e-11)
-        .tol_gap_rel(1e-11)
-        .tol_feas(1e-11)
         .max_iter(200)
         .build()
         .map_err(|e| EquilibriumError::Setup(e.to_string()))?;
@@ -229,37 +228,44 @@ fn affine_residual(
     crate::game::natural_residual_of(x, &(m * x + b), lo, hi)
 }
 
-/// Up to three rounds of: fix the coordinates at a bound, solve the free block exactly, keep the
-/// result only if it stays in the box and lowers the natural residual.
+/// Semismooth Newton on the natural map x − P_𝒳(x − F(x)) = 0, started at Clarabel's answer:
+/// coordinates where x_i − F_i(x) leaves [l_i, u_i] are fixed at that bound, the free block is
+/// solved exactly (M_FF x_F = −(b_F + M_FA x_A)), and this repeats until the sets stop changing.
+/// The best iterate by natural residual is kept, so the polish can only improve on Clarabel.
 fn polish_on_active_set(
     m: &DMatrix<f64>,
     b: &DVector<f64>,
     lo: &DVector<f64>,
     hi: &DVector<f64>,
-    mut x: DVector<f64>,
+    start: DVector<f64>,
 ) -> DVector<f64> {
-    let n = x.len();
-    let mut best = affine_residual(m, b, lo, hi, &x);
-    for _ in 0..3 {
-        let width = (hi - lo).abs().max().max(1.0);
-        let tol = 1e-7 * width;
+    let n = start.len();
+    let mut best_r = affine_residual(m, b, lo, hi, &start);
+    let mut best = start.clone();
+    let mut x = start;
+    let mut previous: Option<Vec<Option<f64>>> = None;
+    for _ in 0..25 {
         let f = m * &x + b;
-        let at_bound: Vec<Option<f64>> = (0..n)
+        let fixed: Vec<Option<f64>> = (0..n)
             .map(|i| {
-                if x[i] - lo[i] <= tol && f[i] >= 0.0 {
+                let step = x[i] - f[i];
+                if step < lo[i] {
                     Some(lo[i])
-                } else if hi[i] - x[i] <= tol && f[i] <= 0.0 {
+                } else if step > hi[i] {
                     Some(hi[i])
                 } else {
                     None
                 }
             })
             .collect();
-        let free: Vec<usize> = (0..n).filter(|&i| at_bound[i].is_none()).collect();
-        let mut candidate = x.clone();
+        if previous.as_ref() == Some(&fixed) {
+            break;
+        }
+        let free: Vec<usize> = (0..n).filter(|&i| fixed[i].is_none()).collect();
+        let mut next = x.clone();
         for i in 0..n {
-            if let Some(v) = at_bound[i] {
-                candidate[i] = v;
+            if let Some(v) = fixed[i] {
+                next[i] = v;
             }
         }
         if !free.is_empty() {
@@ -268,32 +274,32 @@ fn polish_on_active_set(
                 let i = free[r];
                 let mut s = -b[i];
                 for j in 0..n {
-                    if at_bound[j].is_some() {
-                        s -= m[(i, j)] * candidate[j];
+                    if fixed[j].is_some() {
+                        s -= m[(i, j)] * next[j];
                     }
                 }
                 s
             });
             let Some(sol) = mff.lu().solve(&rhs) else {
-                return x;
+                break;
             };
             for (r, &i) in free.iter().enumerate() {
-                candidate[i] = sol[r];
+                next[i] = sol[r];
             }
         }
-        let inside = (0..n).all(|i| candidate[i] >= lo[i] && candidate[i] <= hi[i]);
-        let r = affine_residual(m, b, lo, hi, &candidate);
-        if inside && r < best {
-            best = r;
-            x = candidate;
-        } else {
+        // keep the iterate in 𝒳 (the natural-map Newton step may leave it)
+        x = next.zip_zip_map(lo, hi, |v, l, u| v.clamp(l, u));
+        let r = affine_residual(m, b, lo, hi, &x);
+        if r < best_r {
+            best_r = r;
+            best = x.clone();
+        }
+        if best_r == 0.0 {
             break;
         }
-        if best == 0.0 {
-            break;
-        }
+        previous = Some(fixed);
     }
-    x
+    best
 }
 
 /// Finds and certifies the Nash equilibrium of `game`.

@@ -64,19 +64,42 @@ pub fn solve_lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<(DMatrix<f64
     let blocks = diagonal_blocks(&t)?;
     let d = u.transpose() * c * &u;
     let mut y = DMatrix::<f64>::zeros(n, n);
+    // Blocks are visited row by row (k) and, within a row, for l ≥ k; Y is symmetric and each
+    // block is mirrored as soon as it is known, so column a of Y holds Y[·, a] = Y[a, ·]ᵀ for
+    // every entry the recursion needs.
+    let mut r = [[0.0f64; 2]; 2];
     for (bk, &(ks, ka)) in blocks.iter().enumerate() {
         for &(ls, lb) in blocks.iter().skip(bk) {
-            // R = D_kl − Σ_{p<k} T_pkᵀ Y_pl − Σ_{q<l} Y_kq T_ql
-            let mut r = d.view((ks, ls), (ka, lb)).clone_owned();
-            if ks > 0 {
-                r -= t.view((0, ks), (ks, ka)).transpose() * y.view((0, ls), (ks, lb));
+            // R = D_kl − Σ_{p<k} T_pkᵀ Y_pl − Σ_{q<l} Y_kq T_ql, entry by entry as dot products
+            // of column slices: (T[0..ks, a])·(Y[0..ks, b]) and (Y[0..ls, a])·(T[0..ls, b])
+            for ia in 0..ka {
+                let a = ks + ia;
+                for ib in 0..lb {
+                    let b = ls + ib;
+                    let mut v = d[(a, b)];
+                    if ks > 0 {
+                        v -= dot(&t.column(a).as_slice()[..ks], &y.column(b).as_slice()[..ks]);
+                    }
+                    if ls > 0 {
+                        v -= dot(&y.column(a).as_slice()[..ls], &t.column(b).as_slice()[..ls]);
+                    }
+                    r[ia][ib] = v;
+                }
             }
-            if ls > 0 {
-                r -= y.view((ks, 0), (ka, ls)) * t.view((0, ls), (ls, lb));
-            }
-            let tkk = t.view((ks, ks), (ka, ka));
-            let tll = t.view((ls, ls), (lb, lb));
-            let block = small_sylvester(&tkk.clone_owned(), &tll.clone_owned(), &r)?;
+            let block = if ka == 1 && lb == 1 {
+                // t_kk y + y t_ll = r
+                let denom = t[(ks, ks)] + t[(ls, ls)];
+                let v = r[0][0] / denom;
+                if !v.is_finite() {
+                    return None;
+                }
+                DMatrix::from_element(1, 1, v)
+            } else {
+                let tkk = t.view((ks, ks), (ka, ka)).clone_owned();
+                let tll = t.view((ls, ls), (lb, lb)).clone_owned();
+                let rhs = DMatrix::from_fn(ka, lb, |i, j| r[i][j]);
+                small_sylvester(&tkk, &tll, &rhs)?
+            };
             y.view_mut((ks, ls), (ka, lb)).copy_from(&block);
             if ls != ks {
                 y.view_mut((ls, ks), (lb, ka)).copy_from(&block.transpose());
@@ -104,6 +127,10 @@ pub fn solve_lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<(DMatrix<f64
         }
     }
     Some((x, real_parts))
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// The (start, size) of the 1×1 and 2×2 diagonal blocks of a quasi-triangular T.

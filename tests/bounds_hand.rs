@@ -146,3 +146,30 @@ fn the_papers_example_is_not_covered_by_the_published_theorem() {
     assert!(t.alpha_max.is_none());
     assert!(t.null_reasons.contains_key("alpha_max"));
 }
+
+#[test]
+fn mu_and_lipschitz_are_exact_on_the_example() {
+    // τ = 1: F(x) = M x + b with M_ij = q_i (1 + [i = j]); row i of M has norm q_i √(4 + N − 1)
+    let problem =
+        Problem::from_path(std::path::Path::new("examples/spectrum_access.toml")).unwrap();
+    let c = nse_check::game::game_constants(&problem.game);
+    assert!(c.exact);
+    let q = [1.1, 1.2, 1.3, 1.4, 1.5];
+    for (l, qi) in c.lipschitz.iter().zip(q) {
+        assert!((l - qi * 8f64.sqrt()).abs() < 1e-13, "{l}");
+    }
+    // μ = λ_min(sym M), checked without an eigensolver: sym(M) − (μ − δ)I has a Cholesky
+    // factor and sym(M) − (μ + δ)I has none
+    let n = 5;
+    let sym = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+        if i == j {
+            2.0 * q[i]
+        } else {
+            0.5 * (q[i] + q[j])
+        }
+    });
+    let eye = nalgebra::DMatrix::<f64>::identity(n, n);
+    let delta = 1e-10;
+    assert!((&sym - &eye * (c.mu - delta)).cholesky().is_some());
+    assert!((&sym - &eye * (c.mu + delta)).cholesky().is_none());
+}

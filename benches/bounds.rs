@@ -1,0 +1,77 @@
+//! `bounds` on random strongly connected digraphs and random linear-quadratic games,
+//! N = 10, 50, 100, 200 (targets: N = 100 under 1 s, N = 200 under 10 s in release).
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use nalgebra::{DMatrix, DVector};
+use nse_check::audit::{bounds, BoundsOptions};
+use nse_check::config::{Algorithm, DynamicLaw, Problem, SigmaSpec, StaticLaw, XiProcess};
+use nse_check::game::{CostModel, Game, LinearQuadratic};
+use nse_check::network::Digraph;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A ring through every node plus each other edge with probability 3/N (average in-degree ≈ 4).
+fn random_problem(n: usize, seed: u64) -> Problem {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    let mut a = DMatrix::zeros(n, n);
+    for i in 0..n {
+        a[((i + 1) % n, i)] = 1.0;
+    }
+    let p = (3.0 / n as f64).min(1.0);
+    for i in 0..n {
+        for j in 0..n {
+            if i != j && a[(i, j)] == 0.0 && r.random_bool(p) {
+                a[(i, j)] = r.random_range(0.5..1.5);
+            }
+        }
+    }
+    let g = DMatrix::from_fn(n, n, |_, _| r.random_range(-1.0..1.0));
+    let m = &g * g.transpose() / n as f64 + DMatrix::identity(n, n);
+    let b = DVector::from_fn(n, |_, _| r.random_range(-1.0..1.0));
+    Problem {
+        game: Game {
+            lower: DVector::from_element(n, -10.0),
+            upper: DVector::from_element(n, 10.0),
+            cost: CostModel::LinearQuadratic(LinearQuadratic {
+                matrix: m,
+                offset: b,
+            }),
+        },
+        network: Digraph::from_adjacency(a).expect("valid digraph"),
+        algorithm: Algorithm {
+            alpha: 0.01,
+            beta: 10.0,
+            sigma: vec![0.01; n],
+            sigma_spec: SigmaSpec::Scalar(0.01),
+            eta: 1.0,
+            kappa: 1.1,
+            c: vec![1.0; n],
+            a: 0.5,
+            delta0: 1.0,
+            xi: XiProcess::Uniform,
+            static_law: StaticLaw { c0: 1.0, eta0: 1.0 },
+            dynamic_law: DynamicLaw {
+                theta: vec![1.0; n],
+                lambda: vec![1.0; n],
+                chi0: vec![1.0; n],
+            },
+            period: 0.1,
+        },
+        simulation: None,
+    }
+}
+
+fn bench_bounds(c: &mut Criterion) {
+    let mut group = c.benchmark_group("bounds");
+    group.sample_size(10);
+    for n in [10usize, 50, 100, 200] {
+        let problem = random_problem(n, n as u64);
+        group.bench_with_input(BenchmarkId::from_parameter(n), &problem, |bch, p| {
+            bch.iter(|| bounds(p, &BoundsOptions::default()).expect("bounds runs"))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_bounds);
+criterion_main!(benches);

@@ -1,0 +1,48 @@
+//! The NE solve on dense linear-quadratic games, N = 100, 500, 1000 (target: N = 1000 under
+//! 5 s in release). Clarabel's iteration counts are printed once per size.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use nalgebra::{DMatrix, DVector};
+use nse_check::equilibrium::solve;
+use nse_check::game::{CostModel, Game, LinearQuadratic};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn dense_game(n: usize) -> Game {
+    let mut r = ChaCha8Rng::seed_from_u64(n as u64);
+    let g = DMatrix::from_fn(n, n, |_, _| r.random_range(-1.0..1.0));
+    let k = DMatrix::from_fn(n, n, |_, _| r.random_range(-1.0..1.0));
+    let m = &g * g.transpose() / n as f64 + DMatrix::identity(n, n) + (&k - k.transpose()) * 0.1;
+    let b = DVector::from_fn(n, |_, _| r.random_range(-3.0..3.0));
+    Game {
+        lower: DVector::from_element(n, -1.0),
+        upper: DVector::from_element(n, 1.0),
+        cost: CostModel::LinearQuadratic(LinearQuadratic {
+            matrix: m,
+            offset: b,
+        }),
+    }
+}
+
+fn bench_ne(c: &mut Criterion) {
+    let mut group = c.benchmark_group("equilibrium");
+    group.sample_size(10);
+    for n in [100usize, 500, 1000] {
+        let game = dense_game(n);
+        let e = solve(&game).expect("solves");
+        eprintln!(
+            "N = {n}: Clarabel {} in {} iterations, {} active, residual {:.2e}",
+            e.status,
+            e.iterations,
+            e.active.len(),
+            e.residual
+        );
+        group.bench_with_input(BenchmarkId::from_parameter(n), &game, |bch, g| {
+            bch.iter(|| solve(g).expect("solves"))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_ne);
+criterion_main!(benches);

@@ -1,0 +1,123 @@
+//! The NE solver against an independent method, and its certificate against the true distance.
+
+mod common;
+
+use nalgebra::DVector;
+use nse_check::config::Problem;
+use nse_check::equilibrium::{solve, EquilibriumError};
+use nse_check::game::{game_constants, CostModel, Game, LinearQuadratic};
+use proptest::prelude::*;
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(128))]
+
+    /// Random strongly monotone LQ games, N = 2..30, boxes that cut the unconstrained solution:
+    /// Clarabel agrees with the projected fixed-point iteration to 1e-7, and the certified error
+    /// bound covers the distance to it.
+    #[test]
+    fn clarabel_agrees_with_projected_iteration(n in 2usize..=30, seed in any::<u64>()) {
+        let game = common::monotone_lq_game(n, seed);
+        let c = game_constants(&game);
+        let e = solve(&game).unwrap();
+        let reference = common::projected_fixed_point(&game, c.mu, c.lipschitz_of_f, 1e-14);
+        let x = DVector::from_vec(e.x.clone());
+        let distance = (&x - &reference).norm();
+        prop_assert!(distance <= 1e-7, "distance {distance}");
+        prop_assert!(e.certified);
+        // the reference itself is within (1+L)/μ · r_ref of x*
+        let reference_error = (1.0 + c.lipschitz_of_f) / c.mu * game.natural_residual(&reference);
+        prop_assert!(distance <= e.error_bound.unwrap() + reference_error + 1e-12,
+            "distance {distance} > bound {:?} + {reference_error}", e.error_bound);
+        prop_assert!(e.residual <= 1e-9);
+        // the active set is what the reference says
+        for i in 0..n {
+            let at_bound = reference[i] - game.lower[i] < 1e-9 || game.upper[i] - reference[i] < 1e-9;
+            if !at_bound {
+                prop_assert!(!e.active.contains(&(i + 1)));
+            }
+        }
+    }
+}
+
+fn example_with_tau(tau: f64) -> Game {
+    let text = std::fs::read_to_string("examples/spectrum_access.toml")
+        .unwrap()
+        .replace("tau = 1.0", &format!("tau = {tau}"));
+    Problem::from_toml_str(&text).unwrap().game
+}
+
+#[test]
+fn example_ne_is_the_papers() {
+    let game = example_with_tau(1.0);
+    let e = solve(&game).unwrap();
+    let paper = [2.000, 3.987, 6.011, 8.018, 9.990];
+    for (x, want) in e.x.iter().zip(paper) {
+        assert!((x - want).abs() < 5e-4, "{x} vs the paper's {want}");
+    }
+    assert!(e.residual <= 1e-9);
+    assert!(e.certified);
+    assert_eq!(e.method, "clarabel_qp");
+    assert_eq!(e.status, "Solved");
+    assert!(e.active.is_empty());
+}
+
+fn check_nonlinear(tau: f64) {
+    let game = example_with_tau(tau);
+    let e = solve(&game).unwrap();
+    assert_eq!(e.method, "josephy_newton");
+    assert!(e.newton_iterations >= 1);
+    assert!(e.residual <= 1e-9, "τ = {tau}: residual {}", e.residual);
+    // μ on the box is 0 (the Jacobian vanishes at x = 0 when τ > 1): uncertified, said so
+    assert!(!e.certified);
+    assert!(e.uncertified_reason.is_some());
+    // an independent check: x* is a fixed point of x ↦ P_X(x − γF(x)) for any γ > 0
+    let x = DVector::from_vec(e.x.clone());
+    for gamma in [0.01, 0.1, 1.0] {
+        use nse_check::game::PseudoGradient;
+        let moved = game.project(&(&x - game.cost.pseudo_gradient(&x) * gamma));
+        assert!((moved - &x).norm() < 1e-9, "τ = {tau}, γ = {gamma}");
+    }
+}
+
+#[test]
+fn josephy_newton_converges_for_tau_1_5() {
+    check_nonlinear(1.5);
+}
+
+#[test]
+fn josephy_newton_converges_for_tau_2() {
+    check_nonlinear(2.0);
+}
+
+#[test]
+fn zero_mu_is_reported_uncertified() {
+    // sym(M) = diag(1, 0): monotone but not strongly; every x with x_1 = 1 is a solution
+    let game = Game {
+        lower: DVector::from_vec(vec![0.0, 0.0]),
+        upper: DVector::from_vec(vec![2.0, 2.0]),
+        cost: CostModel::LinearQuadratic(LinearQuadratic {
+            matrix: nalgebra::DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 0.0]),
+            offset: DVector::from_vec(vec![-1.0, 0.0]),
+        }),
+    };
+    let e = solve(&game).unwrap();
+    assert!(!e.certified && e.error_bound.is_none());
+    assert!((e.x[0] - 1.0).abs() < 1e-8);
+    assert!(e.residual < 1e-9);
+}
+
+#[test]
+fn indefinite_games_are_refused_not_solved() {
+    let game = Game {
+        lower: DVector::from_vec(vec![0.0, 0.0]),
+        upper: DVector::from_vec(vec![1.0, 1.0]),
+        cost: CostModel::LinearQuadratic(LinearQuadratic {
+            matrix: nalgebra::DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]),
+            offset: DVector::from_vec(vec![0.0, 0.0]),
+        }),
+    };
+    assert!(matches!(
+        solve(&game),
+        Err(EquilibriumError::NotMonotone { .. })
+    ));
+}
