@@ -3,6 +3,8 @@
 //! states and event errors, with parameters inside the stated bounds. Names start with the
 //! obligation number; `e*_` tests build the witnesses of `proofs/ERRATA.md`.
 
+#![allow(clippy::needless_range_loop)] // numerical code indexes by the paper's subscripts
+
 mod common;
 
 use common::*;
@@ -132,7 +134,7 @@ proptest! {
     /// connected. Every block H_j is a Z-matrix with non-negative row sums (an M-matrix), so it
     /// is non-singular iff its eigenvalues have positive real parts.
     #[test]
-    fn o1_m_matrix_iff_strongly_connected(g in prop_oneof![any_digraph(), strongly_connected_digraph()]) {
+    fn o1_m_matrix_iff_strongly_connected(g in prop_oneof![arb_digraph(), arb_strongly_connected_digraph()]) {
         let n = g.players();
         for j in 0..n {
             let h = g.estimate_block(j);
@@ -163,7 +165,7 @@ proptest! {
     /// has relative residual ≤ 1e-10, equals the dense Kronecker solve of each block (all N) and
     /// the dense Kronecker solve of the whole N²×N² equation (N⁴ unknowns) for N ≤ 5.
     #[test]
-    fn o2_structured_lyapunov_pd_accurate_and_equal_to_kronecker(g in strongly_connected_digraph()) {
+    fn o2_structured_lyapunov_pd_accurate_and_equal_to_kronecker(g in arb_strongly_connected_digraph()) {
         let inst_graph = g.clone();
         let n = g.players();
         let summary = nse_check::lyapunov::lemma1(&g, nse_check::lyapunov::PStrategy::Lyap).unwrap();
@@ -192,7 +194,7 @@ proptest! {
     /// O3 (eq: NE_property) and (V1_dot): x* = P_𝒳(x* − α̃F(x*)) for every α̃ > 0, and
     /// V̇1 = 2ε_xᵀẋ splits into the two terms of (V1_dot).
     #[test]
-    fn o3_ne_property_and_v1_dot_split(inst in instance(), pd in param_draw(), sd in state_draw(), at in log_uniform()) {
+    fn o3_ne_property_and_v1_dot_split(inst in arb_instance(), pd in arb_params(), sd in arb_state(), at in log_uniform()) {
         let g = &inst.game;
         let fx = g.pseudo_gradient(&g.x_star);
         prop_assert!((g.project(&(&g.x_star - &fx * at)) - &g.x_star).norm() <= 1e-12 * (1.0 + g.x_star.norm()));
@@ -209,7 +211,7 @@ proptest! {
     /// O5 (V_111), under 2αμ − α²C1² > 0 (i.e. ω1 > 0, implied by (alpha_b), see O16):
     /// ‖ε_x‖ − ‖ε_x − αd‖ ≥ (2αε_xᵀd − α²‖d‖²)/((2 + αC1)‖ε_x‖) ≥ (2αμ − α²C1²)/(2 + αC1) ‖ε_x‖.
     #[test]
-    fn o4_o5_v11_and_v111(inst in instance(), pd in param_draw(), sd in state_draw()) {
+    fn o4_o5_v11_and_v111(inst in arb_instance(), pd in arb_params(), sd in arb_state()) {
         let g = &inst.game;
         let p = pd.published(&inst);
         let s = sd.build(&inst, &p);
@@ -233,7 +235,7 @@ proptest! {
     /// O6 (V_12): 2ε_xᵀ[P(x − α∂f(y)) − P(x − αF(x))] ≤ 2α‖ε_x‖‖∂f(y) − F(x)‖ ≤ 2αl̄‖ε_x‖‖ε_y‖.
     /// O7 (eq: V_1_dot): V̇1 ≤ −ω1‖ε_x‖² + φ1‖ε_x‖‖ε_y‖.
     #[test]
-    fn o6_o7_v12_and_v1_dot(inst in instance(), pd in param_draw(), sd in state_draw()) {
+    fn o6_o7_v12_and_v1_dot(inst in arb_instance(), pd in arb_params(), sd in arb_state()) {
         let g = &inst.game;
         let p = pd.published(&inst);
         let s = sd.build(&inst, &p);
@@ -253,7 +255,7 @@ proptest! {
     /// O9 (V2_22): −2ε_yᵀP(1⊗ẋ) ≤ 2√N‖P‖‖ε_y‖‖ẋ‖ and ‖ẋ‖ ≤ (2 + αC1)‖ε_x‖ + αl̄‖ε_y‖, so the
     /// term is ≤ φ2‖ε_x‖‖ε_y‖ + 2αC2C3‖ε_y‖².
     #[test]
-    fn o8_o9_v2_11_identity_and_v2_22(inst in instance(), pd in param_draw(), sd in state_draw()) {
+    fn o8_o9_v2_11_identity_and_v2_22(inst in arb_instance(), pd in arb_params(), sd in arb_state()) {
         let p = pd.published(&inst);
         let s = sd.build(&inst, &p);
         let f = flow(&inst, &p, &s);
@@ -281,7 +283,7 @@ proptest! {
     /// O11 (ey): −2ε_yᵀPHe_y ≤ ‖ε_y‖²/ν + ν‖PH‖²‖e_y‖² for every ν > 0.
     /// (Both hold as printed, for the terms *without* the factor β of (V2_11).)
     #[test]
-    fn o10_o11_young_ex_ey(inst in instance(), pd in param_draw(), sd in state_draw(), nu in log_uniform()) {
+    fn o10_o11_young_ex_ey(inst in arb_instance(), pd in arb_params(), sd in arb_state(), nu in log_uniform()) {
         let p = pd.published(&inst);
         let s = sd.build(&inst, &p);
         let f = flow(&inst, &p, &s);
@@ -302,7 +304,7 @@ proptest! {
     /// O13 (V2_12), under σ ≤ (N−1)/(2N‖L‖²): for ν > 0,
     /// νN‖PH‖²(‖e_x‖² + ‖e_y‖²/N) ≤ νN‖PH‖²[‖e_x‖² + (1 − 2σ‖L‖²)‖e_y‖²] ≤ νN‖PH‖²[T + 2σ‖L‖²‖ε_y‖²].
     #[test]
-    fn o12_o13_trigger_sum_and_v2_12(inst in instance(), pd in param_draw(), sd in state_draw(), nu in log_uniform()) {
+    fn o12_o13_trigger_sum_and_v2_12(inst in arb_instance(), pd in arb_params(), sd in arb_state(), nu in log_uniform()) {
         let p = pd.published(&inst);
         let s = sd.build(&inst, &p);
         prop_assert!(no_trigger_holds(&inst, &p, &s));
@@ -334,7 +336,7 @@ proptest! {
     /// parameters (σ up to the printed bound, where the printed (eq: V_2_dot) fails, E1) and at
     /// corrected-admissible ones.
     #[test]
-    fn o14c_corrected_v2_dot(inst in instance(), pd in param_draw(), sd in state_draw()) {
+    fn o14c_corrected_v2_dot(inst in arb_instance(), pd in arb_params(), sd in arb_state()) {
         for p in [pd.published(&inst), pd.corrected(&inst)] {
             let s = sd.build(&inst, &p);
             let f = flow(&inst, &p, &s);
@@ -352,7 +354,7 @@ proptest! {
     /// ω2 − Θ* > 0, and for all a, b ≥ 0
     /// −φ2ω1a² + 2φ1φ2ab − φ1ω2b² ≤ −Θ*(φ2a² + φ1b²). Both variants, at their own parameters.
     #[test]
-    fn o15_theta_star_combination(inst in instance(), pd in param_draw(), a in 0.0f64..10.0, b in 0.0f64..10.0) {
+    fn o15_theta_star_combination(inst in arb_instance(), pd in arb_params(), a in 0.0f64..10.0, b in 0.0f64..10.0) {
         for r in [
             published_rates(&inst.inputs(&pd.published(&inst))),
             corrected_rates(&inst.inputs(&pd.corrected(&inst))),
@@ -376,7 +378,7 @@ proptest! {
     /// implies ω1 > 0 (O5's hypothesis); for β ≤ β_min no α > 0 gives Θ* > 0.
     /// O16c: the same for the corrected bounds.
     #[test]
-    fn o16_alpha_bound_is_exactly_theta_positive(inst in instance(), pd in param_draw(), frac in 0.0f64..2.0, below in 0.05f64..0.999) {
+    fn o16_alpha_bound_is_exactly_theta_positive(inst in arb_instance(), pd in arb_params(), frac in 0.0f64..2.0, below in 0.05f64..0.999) {
         for variant in ["published", "corrected"] {
             let p = if variant == "published" { pd.published(&inst) } else { pd.corrected(&inst) };
             let mut inp = inst.inputs(&p);
@@ -409,7 +411,7 @@ proptest! {
     /// ζ = 2φ1C5(ln κ − ln a)/(η min c_i)) and corrected (C = βc5, ζ with β) constants.
     /// O18 (k_v): Θ*(φ2V1 + φ1V2/λ_M(P)) + (ηζ/2)Σδ_i ≥ k_v V, with V2 ≤ λ_M(P)‖ε_y‖².
     #[test]
-    fn o17_o18_zeta_and_k_v(inst in instance(), pd in param_draw(), sd in state_draw()) {
+    fn o17_o18_zeta_and_k_v(inst in arb_instance(), pd in arb_params(), sd in arb_state()) {
         for variant in ["published", "corrected"] {
             let p = if variant == "published" { pd.published(&inst) } else { pd.corrected(&inst) };
             let s = sd.build(&inst, &p);
@@ -437,7 +439,7 @@ proptest! {
     /// whose event errors satisfy (no_trigger_con), for corrected-admissible parameters; and
     /// O20: corrected-admissible parameters give Θ* > 0 and k_v > 0.
     #[test]
-    fn o19_o20_corrected_lyapunov_decay(inst in instance(), pd in param_draw(), sd in state_draw()) {
+    fn o19_o20_corrected_lyapunov_decay(inst in arb_instance(), pd in arb_params(), sd in arb_state()) {
         let p = pd.corrected(&inst);
         let s = sd.build(&inst, &p);
         prop_assert!(no_trigger_holds(&inst, &p, &s));
@@ -460,7 +462,7 @@ proptest! {
     /// O21 (deriv_bound), made explicit: |ẋ_i| ≤ ‖ẋ‖ ≤ (2 + αC1)‖ε_x‖ + αl̄‖ε_y‖ and
     /// ‖ẏ_i‖ ≤ ‖ẏ‖ ≤ β‖H‖(‖ε_y‖ + ‖e_y‖ + √N‖e_x‖).
     #[test]
-    fn o21_derivative_bound(inst in instance(), pd in param_draw(), sd in state_draw()) {
+    fn o21_derivative_bound(inst in arb_instance(), pd in arb_params(), sd in arb_state()) {
         let p = pd.corrected(&inst);
         let s = sd.build(&inst, &p);
         let f = flow(&inst, &p, &s);
@@ -478,7 +480,7 @@ proptest! {
     /// O22 (upb) corrected: if player i triggers, ξ_i > κ exp(−c_iρ_i/δ_i) with ξ_i < 1, then
     /// e_{x_i}² + ‖e_{y_i}‖² ≥ ρ_i > (δ_i/c_i) ln κ, with δ_i(t) = δ_i(0)e^{−ηt}.
     #[test]
-    fn o22_corrected_upb(inst in instance(), pd in param_draw(), sd in state_draw(), d0 in log_uniform(), t in 0.0f64..20.0, xi in 0.0f64..1.0) {
+    fn o22_corrected_upb(inst in arb_instance(), pd in arb_params(), sd in arb_state(), d0 in log_uniform(), t in 0.0f64..20.0, xi in 0.0f64..1.0) {
         let p = pd.corrected(&inst);
         let s = sd.build(&inst, &p);
         let rho = trigger_function(&inst, &p, &s);
@@ -534,7 +536,7 @@ proptest! {
     /// O24: the corrected σ bound implies the printed one (λ ≤ 2‖PH‖), and with the printed ν the
     /// corrected ω2 would be vacuous: C4 = 2√(2(N−1))‖PH‖ > λ.
     #[test]
-    fn o24_sigma_bounds_and_printed_nu(inst in instance()) {
+    fn o24_sigma_bounds_and_printed_nu(inst in arb_instance()) {
         let n = inst.n();
         let (lam, ph, ln) = (inst.lyapunov.lambda_min_q, inst.lyapunov.norm_ph, inst.laplacian_norm);
         prop_assert!(lam <= 2.0 * ph * (1.0 + 1e-12));
@@ -754,7 +756,7 @@ proptest! {
     /// β r² − 2αC2C3 r² while the printed bound is −βr² + (C4 + 2αC2C3)r² + C5 r²/‖PH‖².
     /// The corrected bound holds at the same points.
     #[test]
-    fn e1_printed_v2_dot_fails_on_every_instance(inst in instance(), pd in param_draw(), r in 0.01f64..10.0, xi in 0.0f64..1.0) {
+    fn e1_printed_v2_dot_fails_on_every_instance(inst in arb_instance(), pd in arb_params(), r in 0.01f64..10.0, xi in 0.0f64..1.0) {
         let n = inst.n();
         let mut p = pd.published(&inst);
         p.sigma = vec![pb::sigma_upper_bound(n, inst.laplacian_norm); n];

@@ -164,7 +164,7 @@ pub fn corrected(inp: &TheoremInputs) -> TheoremReport {
             format!("Assumption 2 fails (μ = {mu:.6e} ≤ 0): the β bound divides by μ"),
         );
         None
-    } else if !(reduced > 0.0) {
+    } else if reduced.is_nan() || reduced <= 0.0 {
         reasons.insert(
             "beta_min".into(),
             format!(
