@@ -192,6 +192,7 @@ fn solve_affine_vi(
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(200)
+        .direct_solve_method(kkt_solver(n).to_owned())
         .build()
         .map_err(|e| EquilibriumError::Setup(e.to_string()))?;
     let mut solver = DefaultSolver::new(&p, &q, &a, &rhs, &cones, settings)
@@ -215,6 +216,17 @@ fn solve_affine_vi(
         status,
         iterations,
     })
+}
+
+/// Clarabel's KKT factorisation: the KKT matrix of this QP has a dense 2N×2N part (the x block of
+/// P and the rows M x), which faer's supernodal LDLᵀ factors with dense kernels; QDLDL's
+/// up-looking factorisation is faster only for small N (measured 2.6× slower at N = 400).
+fn kkt_solver(players: usize) -> &'static str {
+    if players >= 150 {
+        "faer"
+    } else {
+        "qdldl"
+    }
 }
 
 /// Natural residual of the affine VI on a box.
