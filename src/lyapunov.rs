@@ -59,8 +59,7 @@ impl PStrategy {
 /// Returns X and the eigenvalues of A read off T (real parts, used for the M-matrix test).
 pub fn solve_lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<(DMatrix<f64>, Vec<f64>)> {
     let n = a.nrows();
-    let schur = a.clone().try_schur(f64::EPSILON, 100 * n.max(10))?;
-    let (u, t) = schur.unpack();
+    let (u, t) = real_schur(a)?;
     let blocks = diagonal_blocks(&t)?;
     let d = u.transpose() * c * &u;
     let mut y = DMatrix::<f64>::zeros(n, n);
@@ -131,6 +130,34 @@ pub fn solve_lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<(DMatrix<f64
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The real Schur form A = U T Uᵀ (U orthogonal, T quasi-triangular), as (U, T).
+///
+/// nalgebra's QR iteration can fail to converge: with the deflation threshold ε_mach on clustered
+/// eigenvalues (H_5 of the complete digraph on 8 players with equal weights), and at every
+/// threshold on some plain random 4×4 blocks (found by `tests/obligations.rs`, O1). So: first the
+/// thresholds ε_mach, 1e-14, 1e-12 on A; then the same on W A Wᵀ for a few fixed Householder
+/// reflections W (an orthogonal similarity changes the iteration, not the eigenvalues), with
+/// U = Wᵀ U_W. Callers recompute the residual of what they solve, so the accuracy is reported.
+pub fn real_schur(a: &DMatrix<f64>) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    let n = a.nrows();
+    let attempt = |m: &DMatrix<f64>| {
+        [f64::EPSILON, 1e-14, 1e-12]
+            .into_iter()
+            .find_map(|eps| m.clone().try_schur(eps, 100 * n.max(10)))
+            .map(|s| s.unpack())
+    };
+    if let Some(ut) = attempt(a) {
+        return Some(ut);
+    }
+    (1..=4).find_map(|k| {
+        // W = I − 2vvᵀ/‖v‖² with a fixed, generic v
+        let v = DVector::from_fn(n, |i, _| ((k * (i + 1)) as f64 * 0.7548776662).sin() + 0.5);
+        let w = DMatrix::identity(n, n) - &v * v.transpose() * (2.0 / v.norm_squared());
+        let (u, t) = attempt(&(&w * a * &w))?;
+        Some((&w * u, t))
+    })
 }
 
 /// The (start, size) of the 1×1 and 2×2 diagonal blocks of a quasi-triangular T.
@@ -267,7 +294,7 @@ fn lyap_block(h: &DMatrix<f64>, block: usize) -> Result<BlockResult, LyapunovErr
     let n = h.nrows();
     let identity = DMatrix::<f64>::identity(n, n);
     let (p, eig) = solve_lyapunov(h, &identity).ok_or_else(|| {
-        if h.clone().try_schur(f64::EPSILON, 100 * n.max(10)).is_none() {
+        if real_schur(h).is_none() {
             LyapunovError::SchurFailed { block }
         } else {
             LyapunovError::Singular { block }
@@ -423,6 +450,54 @@ mod tests {
         );
         assert!((a.transpose() * &x + &x * &a - &c).norm() < 1e-12);
         assert_eq!(eig.len(), 4);
+    }
+
+    #[test]
+    fn clustered_eigenvalues_of_a_complete_digraph() {
+        // H_5 of the complete digraph on 8 players with weights 0.1 has the eigenvalue 0.9 six
+        // times; the Schur iteration at threshold ε_mach does not converge on it
+        let n = 8;
+        let a = DMatrix::from_fn(n, n, |i, j| if i != j { 0.1 } else { 0.0 });
+        let g = Digraph::from_adjacency(a).unwrap();
+        let h = g.estimate_block(4);
+        let eye = DMatrix::<f64>::identity(n, n);
+        let (x, eig) = solve_lyapunov(&h, &eye).expect("solved with a retried threshold");
+        assert!((h.transpose() * &x + &x * &h - &eye).norm() < 1e-12);
+        assert!(eig.iter().all(|&e| e > 0.0));
+        assert!(lemma1(&g, PStrategy::Lyap).is_ok());
+    }
+
+    #[test]
+    fn schur_that_nalgebra_does_not_converge_on() {
+        // H_1 of a random strongly connected 4-player digraph (found by the O1 property test):
+        // nalgebra's try_schur fails at every threshold; a fixed orthogonal similarity fixes it
+        let d = [
+            0.0,
+            1.7824569892566418,
+            0.6654440148158812,
+            1.5002535334273663,
+            1.8510490274594202,
+            0.0,
+            0.1514393987095522,
+            0.8995636083746535,
+            0.0,
+            1.260374117291536,
+            0.0,
+            1.8702311914319736,
+            0.7069411771708142,
+            0.26731188799243244,
+            0.0,
+            0.0,
+        ];
+        let g = Digraph::from_adjacency(DMatrix::from_column_slice(4, 4, &d)).unwrap();
+        let h = g.estimate_block(0);
+        assert!(h.clone().try_schur(1e-12, 1000).is_none());
+        let (u, t) = real_schur(&h).unwrap();
+        assert!((&u * &t * u.transpose() - &h).norm() < 1e-12 * h.norm());
+        assert!((u.transpose() * &u - DMatrix::<f64>::identity(4, 4)).norm() < 1e-12);
+        let eye = DMatrix::<f64>::identity(4, 4);
+        let (x, _) = solve_lyapunov(&h, &eye).unwrap();
+        assert!((h.transpose() * &x + &x * &h - &eye).norm() < 1e-12);
     }
 
     #[test]

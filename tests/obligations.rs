@@ -9,15 +9,20 @@ mod common;
 
 use common::*;
 use nalgebra::{DMatrix, DVector};
-use nse_check::lyapunov::{is_nonsingular_m_matrix, solve_lyapunov};
+use nse_check::lyapunov::{is_nonsingular_m_matrix, real_schur, solve_lyapunov};
 use nse_check::network::{spectral_norm, Digraph};
 use nse_check::theorem::corrected::{self as cr, CorrectedConstants};
 use nse_check::theorem::published::{self as pb, Constants};
 use nse_check::theorem::TheoremInputs;
 use proptest::prelude::*;
 
+/// 256 cases per property; `NSE_PROPTEST_CASES=…` runs more (for a deeper search, not in CI).
 fn config() -> ProptestConfig {
-    ProptestConfig::with_cases(256)
+    let cases = std::env::var("NSE_PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(256);
+    ProptestConfig::with_cases(cases)
 }
 
 /// ω1, ω2, φ1, φ2 and Θ* of a variant at the given inputs.
@@ -56,15 +61,14 @@ fn corrected_rates(inp: &TheoremInputs) -> Rates {
 }
 
 /// min over blocks of the smallest real part of an eigenvalue of H_j, read off the real Schur
-/// form (computed with an iteration limit; NaN when it does not converge).
+/// form (`lyapunov::real_schur`, with an iteration limit; NaN when it does not converge).
 fn min_real_eigenvalue_of_blocks(g: &Digraph) -> f64 {
     let n = g.players();
     let mut min = f64::INFINITY;
     for j in 0..n {
-        let Some(schur) = g.estimate_block(j).try_schur(1e-14, 10_000) else {
+        let Some((_, t)) = real_schur(&g.estimate_block(j)) else {
             return f64::NAN;
         };
-        let t = schur.unpack().1;
         let mut k = 0;
         while k < n {
             if k + 1 < n && t[(k + 1, k)].abs() > 0.0 {

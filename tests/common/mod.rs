@@ -182,9 +182,11 @@ pub fn arb_strongly_connected_digraph() -> impl Strategy<Value = Digraph> {
                 Just((0..n).collect::<Vec<usize>>()).prop_shuffle(),
                 proptest::collection::vec(weight(), n),
                 proptest::collection::vec(prop_oneof![3 => Just(0.0), 1 => weight()], n * n),
+                prop_oneof![3 => Just(false), 1 => Just(true)],
+                prop_oneof![Just(0.0), Just(1.0), 0.0f64..1.0],
             )
         })
-        .prop_map(|(perm, cycle, extra)| {
+        .prop_map(|(perm, cycle, extra, uniform, density)| {
             let n = perm.len();
             let mut a = DMatrix::<f64>::zeros(n, n);
             for i in 0..n {
@@ -197,6 +199,18 @@ pub fn arb_strongly_connected_digraph() -> impl Strategy<Value = Digraph> {
             for k in 0..n {
                 // perm[k] hears perm[k − 1]
                 a[(perm[k], perm[(k + n - 1) % n])] = cycle[k];
+            }
+            if uniform {
+                // equal weights (clustered eigenvalues, the hard case for the Schur iteration),
+                // on the cycle plus a fraction `density` of the other edges
+                for i in 0..n {
+                    for j in 0..n {
+                        let u = extra[i * n + j] / 2.0; // a number in [0, 1) reused as a coin
+                        if a[(i, j)] > 0.0 || (i != j && u < density) {
+                            a[(i, j)] = cycle[0];
+                        }
+                    }
+                }
             }
             Digraph::from_adjacency(a).expect("valid weights")
         })
