@@ -14,6 +14,7 @@ pub mod game;
 pub mod lyapunov;
 pub mod network;
 pub mod report;
+pub mod sim;
 pub mod theorem;
 
 use thiserror::Error;
@@ -25,6 +26,8 @@ pub enum Error {
     Config(#[from] config::ConfigError),
     #[error(transparent)]
     Lyapunov(#[from] lyapunov::LyapunovError),
+    #[error(transparent)]
+    Simulation(#[from] sim::SimError),
     #[error("computation failed: {0}")]
     Computation(String),
     #[error("cannot write {path}: {message}")]

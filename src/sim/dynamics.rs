@@ -1,0 +1,370 @@
+//! One run of the event-triggered network: (x_dyn) with (y_dyn_et), in the compact form
+//! (c_x_dyn_et)–(c_y_dyn_et).
+//!
+//! - Between events ŷ and x̂ are held, so ẏ = −β (L ⊗ I_N + B_0)(ŷ − 1_N ⊗ x̂) is constant and y
+//!   moves on a straight line: y(t_k + τ) = y(t_k) + τ ẏ is exact, for every τ.
+//! - Following (c_y_dyn_et), y_ii is an entry of y like any other and evolves by its ODE; it is
+//!   *not* overwritten by x_i (the text's "y_ii = x_i" of (y_dyn) is not what the compact form and
+//!   the proof of Theorem 1 use: there ε_y = y − 1_N ⊗ x includes y_ii − x_i).
+//! - ẋ_i = P_{𝒳_i}(x_i − α ∂f_i/∂x_i(y_i(t))) − x_i depends on x only through x_i and on the
+//!   exactly known y(t): x is integrated by classical RK4 at `step`; the stage gradients at
+//!   y(t + h/2) and y(t + h) are exact, and the gradient at the start of a step is the one at the
+//!   end of the previous step (y is continuous across events), so a step costs two gradient
+//!   evaluations per player.
+//! - ẏ is computed from the graph, never from the N²×N² matrix: with entries ordered y_ij,
+//!   ẏ_ij = −β [Σ_k a_ik (ŷ_ij − ŷ_kj) + a_ij (ŷ_ij − x̂_j)], O(|E|·N) per event check.
+//! - Events are checked every `check_period`; every player broadcasts at t = 0.
+
+use super::trigger::{CheckInput, TriggerLaw};
+use crate::game::{Game, PseudoGradient};
+use nalgebra::DMatrix;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+/// Everything a run reads; shared by all runs.
+pub struct RunSetup<'a> {
+    pub game: &'a Game,
+    pub alpha: f64,
+    pub beta: f64,
+    /// in_neighbours[i] = [(k, a_ik)].
+    pub in_neighbours: Vec<Vec<(usize, f64)>>,
+    pub x0: Vec<f64>,
+    /// y(0), entry (i, j) at i·N + j.
+    pub y0: Vec<f64>,
+    pub x_star: Vec<f64>,
+    /// Number of checks after t = 0.
+    pub checks: usize,
+    /// Integration steps per check.
+    pub steps_per_check: usize,
+    pub check_period: f64,
+    /// Weights (φ1, φ2, ζ) of (Lyapunov) and the blocks P_j; `None` when V is not defined.
+    pub lyapunov: Option<LyapunovWeights>,
+    /// δ_0 and η of (delta), for the Σ δ_i term of (Lyapunov).
+    pub delta0: f64,
+    pub eta: f64,
+}
+
+/// V = φ2 V1 + φ1 V2 + ζ Σ_i δ_i of (Lyapunov), V1 = ‖ε_x‖², V2 = ε_yᵀ P ε_y with P block
+/// diagonal by estimated player: V2 = Σ_j e_jᵀ P_j e_j, e_j = (y_1j − x_j, …, y_Nj − x_j).
+#[derive(Debug, Clone)]
+pub struct LyapunovWeights {
+    pub phi1: f64,
+    pub phi2: f64,
+    pub zeta: f64,
+    pub p_blocks: Vec<DMatrix<f64>>,
+}
+
+/// Why a run stopped early.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Failure {
+    /// Time at which the non-finite value was found.
+    pub time: f64,
+    /// 1-based player whose state (x_i, or an entry of y_i) is not finite.
+    pub player: usize,
+    /// `x`, `y` or `gradient`.
+    pub quantity: &'static str,
+}
+
+/// What one run records, at t = 0 and at every check (truncated at a failure).
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// Broadcast times t > 0 of each player (every player also broadcasts at t = 0).
+    pub events: Vec<Vec<f64>>,
+    /// Check times t_0 = 0, t_1, … actually reached.
+    pub times: Vec<f64>,
+    /// ‖x(t_k) − x*‖.
+    pub error: Vec<f64>,
+    /// V(t_k) of (Lyapunov).
+    pub lyapunov: Option<Vec<f64>>,
+    /// Broadcasts after t = 0 up to and including t_k, all players together.
+    pub cumulative_broadcasts: Vec<u64>,
+    /// Checks at which ξ decided a broadcast decision, and the last such time.
+    pub xi_decisive_checks: u64,
+    pub xi_decisive_last: Option<f64>,
+    /// Largest |ẋ_i| and ‖ẏ_i‖ seen (at step starts and after events): an observed Z_0 of
+    /// (deriv_bound).
+    pub max_derivative: f64,
+    pub failure: Option<Failure>,
+    /// x(t_k) and y(t_k) (row-major y_ij) when recorded.
+    pub trajectory: Option<(Vec<Vec<f64>>, Vec<Vec<f64>>)>,
+}
+
+struct State {
+    n: usize,
+    x: Vec<f64>,
+    /// y at the start of the current check interval.
+    y_base: Vec<f64>,
+    /// y at the current time.
+    y: Vec<f64>,
+    x_hat: Vec<f64>,
+    y_hat: Vec<f64>,
+    y_dot: Vec<f64>,
+}
+
+impl State {
+    /// ẏ of (c_y_dyn_et) from the graph: O(|E|·N).
+    fn compute_y_dot(&mut self, setup: &RunSetup) {
+        let n = self.n;
+        let beta = setup.beta;
+        for i in 0..n {
+            let row = &mut self.y_dot[i * n..(i + 1) * n];
+            row.fill(0.0);
+            let yi = &self.y_hat[i * n..(i + 1) * n];
+            for &(k, a) in &setup.in_neighbours[i] {
+                let yk = &self.y_hat[k * n..(k + 1) * n];
+                for j in 0..n {
+                    row[j] += a * (yi[j] - yk[j]);
+                }
+                // pinning term a_ij (ŷ_ij − x̂_j) of B_0 for the estimate of j = k
+                row[k] += a * (yi[k] - self.x_hat[k]);
+            }
+            for v in row.iter_mut() {
+                *v *= -beta;
+            }
+        }
+    }
+
+    /// e_{x_i}² + ‖e_{y_i}‖².
+    fn event_error2(&self, i: usize) -> f64 {
+        let n = self.n;
+        let ex = self.x_hat[i] - self.x[i];
+        let ey: f64 = (0..n)
+            .map(|j| {
+                let d = self.y_hat[i * n + j] - self.y[i * n + j];
+                d * d
+            })
+            .sum();
+        ex * ex + ey
+    }
+
+    /// ‖Σ_j a_ij Δ_ij‖², Δ_ij = ŷ_i − ŷ_j.
+    fn consensus2(&self, i: usize, setup: &RunSetup, scratch: &mut [f64]) -> f64 {
+        let n = self.n;
+        scratch.fill(0.0);
+        let yi = &self.y_hat[i * n..(i + 1) * n];
+        for &(k, a) in &setup.in_neighbours[i] {
+            let yk = &self.y_hat[k * n..(k + 1) * n];
+            for j in 0..n {
+                scratch[j] += a * (yi[j] - yk[j]);
+            }
+        }
+        scratch.iter().map(|v| v * v).sum()
+    }
+
+    /// g_i = ∂f_i/∂x_i(y_i(t_base + τ)) for every i.
+    fn gradients(&self, game: &Game, tau: f64, point: &mut [f64], out: &mut [f64]) {
+        let n = self.n;
+        for i in 0..n {
+            for j in 0..n {
+                point[j] = self.y_base[i * n + j] + tau * self.y_dot[i * n + j];
+            }
+            out[i] = game.cost.partial_gradient(i, point);
+        }
+    }
+
+    fn lyapunov(&self, setup: &RunSetup, w: &LyapunovWeights, t: f64, e: &mut [f64]) -> f64 {
+        let n = self.n;
+        let v1: f64 = (0..n)
+            .map(|i| (self.x[i] - setup.x_star[i]).powi(2))
+            .sum();
+        let mut v2 = 0.0;
+        for (j, p) in w.p_blocks.iter().enumerate() {
+            for i in 0..n {
+                e[i] = self.y[i * n + j] - self.x[j];
+            }
+            for i in 0..n {
+                let mut row = 0.0;
+                for l in 0..n {
+                    row += p[(i, l)] * e[l];
+                }
+                v2 += e[i] * row;
+            }
+        }
+        let delta_sum = n as f64 * setup.delta0 * (-setup.eta * t).exp();
+        w.phi2 * v1 + w.phi1 * v2 + w.zeta * delta_sum
+    }
+
+    fn error(&self, x_star: &[f64]) -> f64 {
+        self.x
+            .iter()
+            .zip(x_star)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt()
+    }
+}
+
+/// Runs the network once under `law`, drawing from `rng`.
+///
+/// `record_trajectory` keeps x(t_k), y(t_k) at every check.
+pub fn run(
+    setup: &RunSetup,
+    law: &mut dyn TriggerLaw,
+    rng: &mut ChaCha8Rng,
+    record_trajectory: bool,
+) -> RunOutput {
+    let n = setup.x0.len();
+    let game = setup.game;
+    let mut s = State {
+        n,
+        x: setup.x0.clone(),
+        y_base: setup.y0.clone(),
+        y: setup.y0.clone(),
+        x_hat: setup.x0.clone(),
+        y_hat: setup.y0.clone(),
+        y_dot: vec![0.0; n * n],
+    };
+    s.compute_y_dot(setup);
+    let m = setup.steps_per_check;
+    let h = setup.check_period / m as f64;
+    let alpha = setup.alpha;
+    let mut point = vec![0.0; n];
+    let mut scratch = vec![0.0; n];
+    let mut g_start = vec![0.0; n];
+    let mut g_mid = vec![0.0; n];
+    let mut g_end = vec![0.0; n];
+    let mut stage = vec![0.0; n];
+    let mut e2_prev = vec![0.0; n];
+    let mut last_broadcast = vec![0.0; n];
+    let mut out = RunOutput {
+        events: vec![Vec::new(); n],
+        times: vec![0.0],
+        error: vec![s.error(&setup.x_star)],
+        lyapunov: setup
+            .lyapunov
+            .as_ref()
+            .map(|w| vec![s.lyapunov(setup, w, 0.0, &mut scratch)]),
+        cumulative_broadcasts: vec![0],
+        xi_decisive_checks: 0,
+        xi_decisive_last: None,
+        max_derivative: 0.0,
+        failure: None,
+        trajectory: record_trajectory.then(|| (vec![s.x.clone()], vec![s.y.clone()])),
+    };
+    let track_derivative = |s: &State, out: &mut RunOutput| {
+        for i in 0..n {
+            let norm = s.y_dot[i * n..(i + 1) * n]
+                .iter()
+                .map(|v| v * v)
+                .sum::<f64>()
+                .sqrt();
+            out.max_derivative = out.max_derivative.max(norm);
+        }
+    };
+    track_derivative(&s, &mut out);
+    s.gradients(game, 0.0, &mut point, &mut g_start);
+    if let Some(i) = g_start.iter().position(|g| !g.is_finite()) {
+        out.failure = Some(Failure {
+            time: 0.0,
+            player: i + 1,
+            quantity: "gradient",
+        });
+        return out;
+    }
+    let project = |i: usize, v: f64| game.project_coordinate(i, v);
+    let mut total: u64 = 0;
+    let mut decisions = vec![false; n];
+    for k in 1..=setup.checks {
+        let t0 = (k - 1) as f64 * setup.check_period;
+        for step in 0..m {
+            let tau0 = step as f64 * h;
+            let tau1 = if step + 1 == m {
+                setup.check_period
+            } else {
+                (step + 1) as f64 * h
+            };
+            let dt = tau1 - tau0;
+            s.gradients(game, 0.5 * (tau0 + tau1), &mut point, &mut g_mid);
+            s.gradients(game, tau1, &mut point, &mut g_end);
+            for i in 0..n {
+                // f(x_i, g) = P(x_i − α g) − x_i, RK4 with exact y at the stages
+                let x = s.x[i];
+                let k1 = project(i, x - alpha * g_start[i]) - x;
+                let x2 = x + 0.5 * dt * k1;
+                let k2 = project(i, x2 - alpha * g_mid[i]) - x2;
+                let x3 = x + 0.5 * dt * k2;
+                let k3 = project(i, x3 - alpha * g_mid[i]) - x3;
+                let x4 = x + dt * k3;
+                let k4 = project(i, x4 - alpha * g_end[i]) - x4;
+                stage[i] = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+                out.max_derivative = out.max_derivative.max(k1.abs());
+            }
+            std::mem::swap(&mut s.x, &mut stage);
+            for (y, (b, d)) in s.y.iter_mut().zip(s.y_base.iter().zip(&s.y_dot)) {
+                *y = b + tau1 * d;
+            }
+            let t = t0 + tau1;
+            if let Some(i) = (0..n).find(|&i| !s.x[i].is_finite() || !g_end[i].is_finite()) {
+                out.failure = Some(Failure {
+                    time: t,
+                    player: i + 1,
+                    quantity: if s.x[i].is_finite() { "gradient" } else { "x" },
+                });
+                return out;
+            }
+            if law.needs_step_state() {
+                for i in 0..n {
+                    let e2 = s.event_error2(i);
+                    let c2 = s.consensus2(i, setup, &mut scratch);
+                    law.advance(i, dt, e2_prev[i], e2, c2);
+                    e2_prev[i] = e2;
+                }
+            }
+            std::mem::swap(&mut g_start, &mut g_end);
+        }
+        let t = k as f64 * setup.check_period;
+        if let Some(idx) = s.y.iter().position(|v| !v.is_finite()) {
+            out.failure = Some(Failure {
+                time: t,
+                player: idx / n + 1,
+                quantity: "y",
+            });
+            return out;
+        }
+        // decide for every player on the state before anyone broadcasts, then apply together
+        let mut any = false;
+        let mut xi_decisive = false;
+        for i in 0..n {
+            let input = CheckInput {
+                t,
+                e2: s.event_error2(i),
+                consensus2: s.consensus2(i, setup, &mut scratch),
+                since_broadcast: t - last_broadcast[i],
+            };
+            let d = law.decide(i, &input, rng);
+            decisions[i] = d.broadcast;
+            xi_decisive |= d.xi_decisive;
+            any |= d.broadcast;
+        }
+        if xi_decisive {
+            out.xi_decisive_checks += 1;
+            out.xi_decisive_last = Some(t);
+        }
+        s.y_base.copy_from_slice(&s.y);
+        if any {
+            for i in 0..n {
+                if decisions[i] {
+                    s.x_hat[i] = s.x[i];
+                    s.y_hat[i * n..(i + 1) * n].copy_from_slice(&s.y[i * n..(i + 1) * n]);
+                    out.events[i].push(t);
+                    last_broadcast[i] = t;
+                    e2_prev[i] = 0.0;
+                    total += 1;
+                }
+            }
+            s.compute_y_dot(setup);
+            track_derivative(&s, &mut out);
+        }
+        out.times.push(t);
+        out.error.push(s.error(&setup.x_star));
+        if let (Some(w), Some(v)) = (setup.lyapunov.as_ref(), out.lyapunov.as_mut()) {
+            v.push(s.lyapunov(setup, w, t, &mut scratch));
+        }
+        out.cumulative_broadcasts.push(total);
+        if let Some((xs, ys)) = out.trajectory.as_mut() {
+            xs.push(s.x.clone());
+            ys.push(s.y.clone());
+        }
+    }
+    out
+}

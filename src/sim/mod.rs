@@ -1,0 +1,267 @@
+//! `nse-check simulate` and `nse-check compare`: the event-triggered network of the paper,
+//! (x_dyn) with (y_dyn_et), under the trigger laws of [`trigger`], Monte Carlo over runs, and the
+//! metrics of [`metrics`]: Table 1's broadcast counts and inter-event intervals, Γ(t),
+//! ‖x(t) − x*‖ with a convergence verdict, V(t) of (Lyapunov) against Theorem 1's envelope
+//! V(0)e^{−k_v t}, and the shortest inter-event time next to Theorem 2.
+//!
+//! Run k draws from `ChaCha8Rng::seed_from_u64(seed)` on stream k, so every result is the same
+//! for any number of threads; runs are collected in order and reduced sequentially.
+
+pub mod dynamics;
+pub mod metrics;
+pub mod output;
+pub mod trigger;
+
+pub use dynamics::{Failure, LyapunovWeights, RunOutput, RunSetup};
+pub use metrics::{CompareReport, SimReport};
+
+use crate::config::{Problem, TriggerKind};
+use crate::lyapunov::solve_lyapunov;
+use crate::network::Digraph;
+use crate::theorem::TheoremReport;
+use nalgebra::{DMatrix, DVector};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use std::io::IsTerminal;
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum SimError {
+    #[error("the game file has no [simulation] table (x0, horizon, step, check_period, …)")]
+    NoSimulation,
+    #[error("x* has {got} entries but the game has {players} players")]
+    EquilibriumShape { got: usize, players: usize },
+    #[error("--runs must be ≥ 1")]
+    NoRuns,
+    #[error("--tolerance must be a number in (0, 1), got {0}")]
+    Tolerance(f64),
+}
+
+/// How to run and judge a simulation.
+#[derive(Debug, Clone)]
+pub struct SimOptions {
+    /// Converged when the worst run's error over the last quarter of the horizon is at most
+    /// `tolerance`·‖x(0) − x*‖.
+    pub tolerance: f64,
+    /// Override of `simulation.runs`.
+    pub runs: Option<usize>,
+    /// Keep x(t), y(t) of run 0 (for `--out`).
+    pub record_trajectory: bool,
+    /// Show a progress bar on stderr when stderr is a terminal.
+    pub progress: bool,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-2,
+            runs: None,
+            record_trajectory: false,
+            progress: false,
+        }
+    }
+}
+
+/// The P_j of the `lyap` strategy of Lemma 1: H_jᵀ P_j + P_j H_j = I, one per estimated player j
+/// (H_j = L + diag(a_·j), see [`crate::network`]). `None` when a block cannot be solved.
+pub fn lyap_p_blocks(network: &Digraph) -> Option<Vec<DMatrix<f64>>> {
+    let n = network.players();
+    let identity = DMatrix::<f64>::identity(n, n);
+    (0..n)
+        .map(|j| solve_lyapunov(&network.estimate_block(j), &identity).map(|(p, _)| p))
+        .collect()
+}
+
+/// The effective time grid: `checks` checks of `check_period` after t = 0 (the last at or
+/// just after the horizon), `steps_per_check` equal steps of at most `step` in each.
+pub fn grid(horizon: f64, step: f64, check_period: f64) -> (usize, usize) {
+    let checks = ((horizon / check_period) - 1e-9).ceil().max(1.0) as usize;
+    let steps = ((check_period / step) - 1e-9).ceil().max(1.0) as usize;
+    (checks, steps)
+}
+
+/// Builds the shared [`RunSetup`] of a problem.
+pub fn setup<'a>(
+    problem: &'a Problem,
+    x_star: &DVector<f64>,
+    theorem: &TheoremReport,
+) -> Result<RunSetup<'a>, SimError> {
+    let sim = problem.simulation.as_ref().ok_or(SimError::NoSimulation)?;
+    let n = problem.players();
+    if x_star.len() != n {
+        return Err(SimError::EquilibriumShape {
+            got: x_star.len(),
+            players: n,
+        });
+    }
+    let g = &problem.network;
+    let in_neighbours = (0..n)
+        .map(|i| g.in_neighbours(i).map(|k| (k, g.weight(i, k))).collect())
+        .collect();
+    let (checks, steps_per_check) = grid(sim.horizon, sim.step, sim.check_period);
+    let lyapunov = match (theorem.zeta, lyap_p_blocks(g)) {
+        (Some(zeta), Some(p_blocks)) => Some(LyapunovWeights {
+            phi1: theorem.phi1,
+            phi2: theorem.phi2,
+            zeta,
+            p_blocks,
+        }),
+        _ => None,
+    };
+    Ok(RunSetup {
+        game: &problem.game,
+        alpha: problem.algorithm.alpha,
+        beta: problem.algorithm.beta,
+        in_neighbours,
+        x0: sim.x0.clone(),
+        y0: sim.y0.iter().flatten().cloned().collect(),
+        x_star: x_star.iter().cloned().collect(),
+        checks,
+        steps_per_check,
+        check_period: sim.check_period,
+        lyapunov,
+        delta0: problem.algorithm.delta0,
+        eta: problem.algorithm.eta,
+    })
+}
+
+/// The generator of run `run`: ChaCha8 seeded by `seed`, on stream `run`.
+pub fn run_rng(seed: u64, run: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(run);
+    rng
+}
+
+/// All runs of one law, in run order. A law without randomness is run once.
+pub fn monte_carlo(
+    problem: &Problem,
+    setup: &RunSetup,
+    kind: TriggerKind,
+    runs: usize,
+    seed: u64,
+    progress: bool,
+    record: bool,
+) -> Vec<RunOutput> {
+    let n = problem.players();
+    let random = trigger::law_for(kind, &problem.algorithm, n).is_random();
+    let runs = if random { runs } else { 1 };
+    let bar = if progress && std::io::stderr().is_terminal() {
+        let pb = indicatif::ProgressBar::new(runs as u64);
+        pb.set_message(kind.name());
+        pb
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let outputs: Vec<RunOutput> = (0..runs)
+        .into_par_iter()
+        .map(|r| {
+            let mut law = trigger::law_for(kind, &problem.algorithm, n);
+            let mut rng = run_rng(seed, r as u64);
+            let out = dynamics::run(setup, law.as_mut(), &mut rng, record && r == 0);
+            bar.inc(1);
+            out
+        })
+        .collect();
+    bar.finish_and_clear();
+    outputs
+}
+
+fn check_options(options: &SimOptions) -> Result<(), SimError> {
+    if options.runs == Some(0) {
+        return Err(SimError::NoRuns);
+    }
+    if !(options.tolerance > 0.0 && options.tolerance < 1.0) {
+        return Err(SimError::Tolerance(options.tolerance));
+    }
+    Ok(())
+}
+
+/// `nse-check simulate`: the law of `simulation.trigger` (or `law`), with x* and the theorem
+/// that supplies k_v, φ1, φ2, ζ given by the caller.
+pub fn simulate(
+    problem: &Problem,
+    law: Option<TriggerKind>,
+    x_star: &DVector<f64>,
+    theorem: &TheoremReport,
+    options: &SimOptions,
+) -> Result<(SimReport, Vec<RunOutput>), SimError> {
+    check_options(options)?;
+    let sim = problem.simulation.as_ref().ok_or(SimError::NoSimulation)?;
+    let kind = law.unwrap_or(sim.trigger);
+    let setup = setup(problem, x_star, theorem)?;
+    let runs = options.runs.unwrap_or(sim.runs);
+    let outputs = monte_carlo(
+            problem,
+            &setup,
+            kind,
+            runs,
+            sim.seed,
+            options.progress,
+            options.record_trajectory,
+        );
+    let report = metrics::summarise(problem, &setup, kind, &outputs, theorem, options);
+    Ok((report, outputs))
+}
+
+/// `nse-check compare`: every law in `laws` on the same game, σ_i, δ_i, initial state and seeds.
+pub fn compare(
+    problem: &Problem,
+    laws: &[TriggerKind],
+    x_star: &DVector<f64>,
+    theorem: &TheoremReport,
+    options: &SimOptions,
+) -> Result<(CompareReport, Vec<Vec<RunOutput>>), SimError> {
+    check_options(options)?;
+    let sim = problem.simulation.as_ref().ok_or(SimError::NoSimulation)?;
+    let setup = setup(problem, x_star, theorem)?;
+    let runs = options.runs.unwrap_or(sim.runs);
+    let mut reports = Vec::new();
+    let mut all = Vec::new();
+    for &kind in laws {
+        let outputs = monte_carlo(
+            problem,
+            &setup,
+            kind,
+            runs,
+            sim.seed,
+            options.progress,
+            options.record_trajectory,
+        );
+        reports.push(metrics::summarise(
+            problem, &setup, kind, &outputs, theorem, options,
+        ));
+        all.push(outputs);
+    }
+    Ok((metrics::compare_report(problem, reports), all))
+}
+
+/// Theorem 1 as published at the problem's parameters, with the inputs built the way
+/// `nse-check bounds` builds them (the `lyap` P). The simulator takes the theorem as an
+/// argument, so a corrected variant can replace this one.
+pub fn published_theorem(problem: &Problem) -> Result<TheoremReport, crate::Error> {
+    use crate::game::game_constants;
+    use crate::lyapunov::{lemma1, PStrategy};
+    use crate::theorem::{published::published, TheoremInputs};
+    let lyapunov = lemma1(&problem.network, PStrategy::Lyap)?;
+    let game = game_constants(&problem.game);
+    let alg = &problem.algorithm;
+    let inputs = TheoremInputs {
+        players: problem.players(),
+        mu: game.mu,
+        lipschitz_max: game.lipschitz_max,
+        lambda: lyapunov.lambda_min_q,
+        norm_p: lyapunov.norm_p,
+        lambda_max_p: lyapunov.lambda_max_p,
+        norm_ph: lyapunov.norm_ph,
+        laplacian_norm: problem.network.laplacian_norm(),
+        alpha: alg.alpha,
+        beta: alg.beta,
+        sigma: alg.sigma.clone(),
+        eta: alg.eta,
+        kappa: alg.kappa,
+        a: alg.a,
+        c_min: alg.c.iter().cloned().fold(f64::INFINITY, f64::min),
+    };
+    Ok(published(&inputs))
+}
