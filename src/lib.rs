@@ -28,6 +28,10 @@ pub enum Error {
     Lyapunov(#[from] lyapunov::LyapunovError),
     #[error(transparent)]
     Simulation(#[from] sim::SimError),
+    #[error("Nash equilibrium: {0}")]
+    Equilibrium(#[from] equilibrium::EquilibriumError),
+    #[error("{0}")]
+    Argument(String),
     #[error("computation failed: {0}")]
     Computation(String),
     #[error("cannot write {path}: {message}")]
