@@ -2,9 +2,10 @@
 
 use clap::{Parser, Subcommand};
 use nse_check::audit::{bounds, BoundsOptions};
-use nse_check::config::Problem;
+use nse_check::config::{Problem, TriggerKind};
 use nse_check::lyapunov::PStrategy;
 use nse_check::report;
+use nse_check::sim::{self, OwnEstimate, SimOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -43,6 +44,103 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The event-triggered network: Monte Carlo, Table 1 numbers, envelope check, figures.
+    Simulate {
+        /// The game file (needs a [simulation] table).
+        file: PathBuf,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// The trigger law (default: simulation.trigger): stochastic, deterministic, static,
+        /// dynamic, periodic or continuous.
+        #[arg(long)]
+        law: Option<String>,
+        #[command(flatten)]
+        common: SimArgs,
+    },
+    /// Several trigger laws on the same game, sigma_i, delta_i and seeds (Table 1).
+    Compare {
+        /// The game file (needs a [simulation] table).
+        file: PathBuf,
+        /// Print one JSON object instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// Comma-separated laws to compare.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "stochastic,deterministic,static,dynamic,periodic,continuous"
+        )]
+        laws: Vec<String>,
+        #[command(flatten)]
+        common: SimArgs,
+    },
+}
+
+#[derive(clap::Args)]
+struct SimArgs {
+    /// Number of Monte Carlo runs (default: simulation.runs).
+    #[arg(long)]
+    runs: Option<usize>,
+    /// Write CSV trajectories and SVG figures to this directory.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Converged needs the worst run's error at the horizon to be at most
+    /// tolerance * ||x(0) - x*|| while still decaying.
+    #[arg(long, default_value_t = 1e-2)]
+    tolerance: f64,
+    /// Worker threads for the runs (default: all cores); results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Player i's own entry y_ii: `ode` follows the compact form (c_y_dyn_et), `action` sets
+    /// y_ii = x_i as the text of (y_dyn) says.
+    #[arg(long, value_enum, default_value_t = OwnEstimateArg::Ode)]
+    own_estimate: OwnEstimateArg,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum OwnEstimateArg {
+    Ode,
+    Action,
+}
+
+fn parse_law(name: &str) -> Result<TriggerKind, nse_check::Error> {
+    TriggerKind::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = TriggerKind::ALL.iter().map(|k| k.name()).collect();
+        nse_check::Error::Argument(format!(
+            "unknown law {name:?}: use one of {}",
+            names.join(", ")
+        ))
+    })
+}
+
+/// Runs `f` on a pool of `threads` workers (the global pool when `None`).
+fn with_threads<T: Send>(
+    threads: Option<usize>,
+    f: impl FnOnce() -> T + Send,
+) -> Result<T, nse_check::Error> {
+    match threads {
+        None => Ok(f()),
+        Some(0) => Err(nse_check::Error::Argument("--threads must be ≥ 1".into())),
+        Some(k) => rayon::ThreadPoolBuilder::new()
+            .num_threads(k)
+            .build()
+            .map(|pool| pool.install(f))
+            .map_err(|e| nse_check::Error::Computation(e.to_string())),
+    }
+}
+
+fn sim_options(common: &SimArgs) -> SimOptions {
+    SimOptions {
+        tolerance: common.tolerance,
+        runs: common.runs,
+        record_trajectory: common.out.is_some(),
+        progress: true,
+        own_estimate: match common.own_estimate {
+            OwnEstimateArg::Ode => OwnEstimate::Ode,
+            OwnEstimateArg::Action => OwnEstimate::Action,
+        },
+    }
 }
 
 fn run(cli: Cli) -> Result<i32, nse_check::Error> {
@@ -72,6 +170,61 @@ fn run(cli: Cli) -> Result<i32, nse_check::Error> {
                 print!("{}", report::render_ne(&e));
             }
             Ok(if e.certified { 0 } else { 1 })
+        }
+        Command::Simulate {
+            file,
+            json,
+            law,
+            common,
+        } => {
+            let law = law.as_deref().map(parse_law).transpose()?;
+            let problem = Problem::from_path(&file)?;
+            let (x_star, theorem) = sim::prerequisites(&problem)?;
+            let options = sim_options(&common);
+            let (r, runs) = with_threads(common.threads, || {
+                sim::simulate(&problem, law, &x_star, &theorem, &options)
+            })??;
+            if let Some(dir) = &common.out {
+                sim::output::write_all(dir, &[(&r, &runs)])?;
+            }
+            if json {
+                println!("{}", report::to_json(&r)?);
+            } else {
+                print!("{}", report::render_simulate(&r));
+            }
+            Ok(r.exit_code())
+        }
+        Command::Compare {
+            file,
+            json,
+            laws,
+            common,
+        } => {
+            let laws = laws
+                .iter()
+                .map(|l| parse_law(l.trim()))
+                .collect::<Result<Vec<_>, _>>()?;
+            let problem = Problem::from_path(&file)?;
+            let (x_star, theorem) = sim::prerequisites(&problem)?;
+            let options = sim_options(&common);
+            let (c, runs) = with_threads(common.threads, || {
+                sim::compare(&problem, &laws, &x_star, &theorem, &options)
+            })??;
+            if let Some(dir) = &common.out {
+                let pairs: Vec<_> = c
+                    .laws
+                    .iter()
+                    .zip(&runs)
+                    .map(|(r, o)| (r, o.as_slice()))
+                    .collect();
+                sim::output::write_all(dir, &pairs)?;
+            }
+            if json {
+                println!("{}", report::to_json(&c)?);
+            } else {
+                print!("{}", report::render_compare(&c));
+            }
+            Ok(c.exit_code())
         }
     }
 }

@@ -2,9 +2,11 @@
 
 mod bounds;
 mod ne;
+mod simulate;
 
 pub use bounds::render_bounds;
 pub use ne::render_ne;
+pub use simulate::{render_compare, render_simulate};
 
 use serde::Serialize;
 

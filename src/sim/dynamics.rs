@@ -21,8 +21,22 @@ use nalgebra::DMatrix;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+/// What player i uses for its own entry y_ii.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum OwnEstimate {
+    /// The compact form (c_y_dyn_et): y_ii evolves by its ODE like every other entry (with
+    /// a_ii = 0 it is driven only by the neighbours' estimates of i) and enters ∂f_i/∂x_i(y_i).
+    #[default]
+    Ode,
+    /// The text of (y_dyn): y_ii = x_i at all times (and ŷ_ii = x̂_i), so player i's gradient
+    /// uses its own action.
+    Action,
+}
+
 /// Everything a run reads; shared by all runs.
 pub struct RunSetup<'a> {
+    pub own_estimate: OwnEstimate,
     pub game: &'a Game,
     pub alpha: f64,
     pub beta: f64,
@@ -99,6 +113,11 @@ struct State {
     x_hat: Vec<f64>,
     y_hat: Vec<f64>,
     y_dot: Vec<f64>,
+    /// F(x) = M x + b (row-major M, b) when the cost model is affine: then
+    /// ∂f_i/∂x_i(y_i(t_base + τ)) = g_base_i + τ g_slope_i exactly, O(1) per evaluation.
+    affine: Option<(Vec<f64>, Vec<f64>)>,
+    g_base: Vec<f64>,
+    g_slope: Vec<f64>,
 }
 
 impl State {
@@ -120,6 +139,51 @@ impl State {
             }
             for v in row.iter_mut() {
                 *v *= -beta;
+            }
+            if setup.own_estimate == OwnEstimate::Action {
+                row[i] = 0.0;
+            }
+        }
+    }
+
+    /// ∂f_i/∂x_i at y_i(t_base + τ) with the own entry replaced by `own`.
+    fn gradient_with_own(
+        &self,
+        game: &Game,
+        i: usize,
+        tau: f64,
+        own: f64,
+        point: &mut [f64],
+    ) -> f64 {
+        let n = self.n;
+        if let Some((m, _)) = self.affine.as_ref() {
+            let yii = self.y_base[i * n + i] + tau * self.y_dot[i * n + i];
+            return self.g_base[i] + tau * self.g_slope[i] + m[i * n + i] * (own - yii);
+        }
+        for j in 0..n {
+            point[j] = self.y_base[i * n + j] + tau * self.y_dot[i * n + j];
+        }
+        point[i] = own;
+        game.cost.partial_gradient(i, point)
+    }
+
+    /// g_base_i = M_i·y_i(t_base) + b_i and g_slope_i = M_i·ẏ_i (affine models only); called
+    /// whenever y_base or ẏ changes.
+    fn refresh_affine(&mut self) {
+        let n = self.n;
+        if let Some((m, b)) = self.affine.as_ref() {
+            for i in 0..n {
+                let row = &m[i * n..(i + 1) * n];
+                let yb = &self.y_base[i * n..(i + 1) * n];
+                let yd = &self.y_dot[i * n..(i + 1) * n];
+                let mut gb = b[i];
+                let mut gs = 0.0;
+                for j in 0..n {
+                    gb += row[j] * yb[j];
+                    gs += row[j] * yd[j];
+                }
+                self.g_base[i] = gb;
+                self.g_slope[i] = gs;
             }
         }
     }
@@ -154,6 +218,12 @@ impl State {
     /// g_i = ∂f_i/∂x_i(y_i(t_base + τ)) for every i.
     fn gradients(&self, game: &Game, tau: f64, point: &mut [f64], out: &mut [f64]) {
         let n = self.n;
+        if self.affine.is_some() {
+            for i in 0..n {
+                out[i] = self.g_base[i] + tau * self.g_slope[i];
+            }
+            return;
+        }
         for i in 0..n {
             for j in 0..n {
                 point[j] = self.y_base[i * n + j] + tau * self.y_dot[i * n + j];
@@ -164,9 +234,7 @@ impl State {
 
     fn lyapunov(&self, setup: &RunSetup, w: &LyapunovWeights, t: f64, e: &mut [f64]) -> f64 {
         let n = self.n;
-        let v1: f64 = (0..n)
-            .map(|i| (self.x[i] - setup.x_star[i]).powi(2))
-            .sum();
+        let v1: f64 = (0..n).map(|i| (self.x[i] - setup.x_star[i]).powi(2)).sum();
         let mut v2 = 0.0;
         for (j, p) in w.p_blocks.iter().enumerate() {
             for i in 0..n {
@@ -205,16 +273,34 @@ pub fn run(
 ) -> RunOutput {
     let n = setup.x0.len();
     let game = setup.game;
+    let action = setup.own_estimate == OwnEstimate::Action;
+    let mut y0 = setup.y0.clone();
+    if action {
+        for i in 0..n {
+            y0[i * n + i] = setup.x0[i];
+        }
+    }
     let mut s = State {
         n,
         x: setup.x0.clone(),
-        y_base: setup.y0.clone(),
-        y: setup.y0.clone(),
+        y_base: y0.clone(),
+        y: y0.clone(),
         x_hat: setup.x0.clone(),
-        y_hat: setup.y0.clone(),
+        y_hat: y0,
         y_dot: vec![0.0; n * n],
+        affine: game.cost.affine().map(|(m, b)| {
+            let rows: Vec<f64> = (0..n)
+                .flat_map(|i| (0..n).map(move |j| (i, j)))
+                .map(|(i, j)| m[(i, j)])
+                .collect();
+            (rows, b.iter().cloned().collect())
+        }),
+        g_base: vec![0.0; n],
+        g_slope: vec![0.0; n],
     };
     s.compute_y_dot(setup);
+    s.refresh_affine();
+    let step_state = law.needs_step_state();
     let m = setup.steps_per_check;
     let h = setup.check_period / m as f64;
     let alpha = setup.alpha;
@@ -276,7 +362,32 @@ pub fn run(
             let dt = tau1 - tau0;
             s.gradients(game, 0.5 * (tau0 + tau1), &mut point, &mut g_mid);
             s.gradients(game, tau1, &mut point, &mut g_end);
+            if action {
+                // y_ii = x_i: the gradient depends on the stage value of x_i
+                let tm = 0.5 * (tau0 + tau1);
+                for i in 0..n {
+                    let x = s.x[i];
+                    let g1 = s.gradient_with_own(game, i, tau0, x, &mut point);
+                    let k1 = project(i, x - alpha * g1) - x;
+                    let x2 = x + 0.5 * dt * k1;
+                    let g2 = s.gradient_with_own(game, i, tm, x2, &mut point);
+                    let k2 = project(i, x2 - alpha * g2) - x2;
+                    let x3 = x + 0.5 * dt * k2;
+                    let g3 = s.gradient_with_own(game, i, tm, x3, &mut point);
+                    let k3 = project(i, x3 - alpha * g3) - x3;
+                    let x4 = x + dt * k3;
+                    let g4 = s.gradient_with_own(game, i, tau1, x4, &mut point);
+                    let k4 = project(i, x4 - alpha * g4) - x4;
+                    let next = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+                    g_end[i] = s.gradient_with_own(game, i, tau1, next, &mut point);
+                    stage[i] = next;
+                    out.max_derivative = out.max_derivative.max(k1.abs());
+                }
+            }
             for i in 0..n {
+                if action {
+                    break;
+                }
                 // f(x_i, g) = P(x_i − α g) − x_i, RK4 with exact y at the stages
                 let x = s.x[i];
                 let k1 = project(i, x - alpha * g_start[i]) - x;
@@ -290,8 +401,16 @@ pub fn run(
                 out.max_derivative = out.max_derivative.max(k1.abs());
             }
             std::mem::swap(&mut s.x, &mut stage);
-            for (y, (b, d)) in s.y.iter_mut().zip(s.y_base.iter().zip(&s.y_dot)) {
-                *y = b + tau1 * d;
+            if step_state || step + 1 == m {
+                // y is needed only at checks and by laws with an internal state
+                for (y, (b, d)) in s.y.iter_mut().zip(s.y_base.iter().zip(&s.y_dot)) {
+                    *y = b + tau1 * d;
+                }
+                if action {
+                    for i in 0..n {
+                        s.y[i * n + i] = s.x[i];
+                    }
+                }
             }
             let t = t0 + tau1;
             if let Some(i) = (0..n).find(|&i| !s.x[i].is_finite() || !g_end[i].is_finite()) {
@@ -302,7 +421,7 @@ pub fn run(
                 });
                 return out;
             }
-            if law.needs_step_state() {
+            if step_state {
                 for i in 0..n {
                     let e2 = s.event_error2(i);
                     let c2 = s.consensus2(i, setup, &mut scratch);
@@ -355,6 +474,7 @@ pub fn run(
             s.compute_y_dot(setup);
             track_derivative(&s, &mut out);
         }
+        s.refresh_affine();
         out.times.push(t);
         out.error.push(s.error(&setup.x_star));
         if let (Some(w), Some(v)) = (setup.lyapunov.as_ref(), out.lyapunov.as_mut()) {

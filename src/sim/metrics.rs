@@ -58,7 +58,7 @@ pub struct Oscillation {
     pub onset: f64,
     /// max of ‖x(t) − x*‖ over the last quarter of the horizon (worst run).
     pub amplitude: f64,
-    /// Local maxima of the error in the last half of the horizon.
+    /// Periods seen in the last half of the horizon (band crossings / 2).
     pub peaks: usize,
 }
 
@@ -76,13 +76,12 @@ pub struct RunFailure {
 pub struct Verdict {
     /// `converged`, `oscillating`, `stalled`, `growing`, `still_decaying` or `non_finite`.
     pub status: &'static str,
-    /// Converged iff max over the last quarter of E ≤ tolerance · E(0).
+    /// Converged needs E(T) ≤ tolerance · E(0) (see [`verdict`]).
     pub tolerance: f64,
     pub initial_error: f64,
     /// max of E over the last quarter of the horizon.
     pub tail_error: f64,
-    /// max of E over the last quarter divided by its max over the third quarter (< 0.5: still
-    /// decaying).
+    /// max of E over [3T/4, T] divided by its max over [T/4, T/2] (< 0.5: still decaying).
     pub tail_decay: Option<f64>,
     pub oscillation: Option<Oscillation>,
     pub failure: Option<RunFailure>,
@@ -129,6 +128,8 @@ pub struct Grid {
     pub check_period: f64,
     pub checks: usize,
     pub seed: u64,
+    /// `ode` (the compact form (c_y_dyn_et)) or `action` (y_ii = x_i).
+    pub own_estimate: super::OwnEstimate,
 }
 
 /// Time series for CSV and figures (not serialised).
@@ -334,23 +335,28 @@ pub fn fitted_rate(times: &[f64], errors: &[Vec<f64>], scale: f64) -> Option<f64
     slope(&times[first..=last], &log_mean[first..=last]).map(|s| -s)
 }
 
-/// The verdict on E(t) (see [`Verdict`]).
+/// The verdict on E(t) (see [`Verdict`]), with T the horizon:
+/// - `converged`: E(T) ≤ tolerance · E(0) and the error still decays: max of E over
+///   [3T/4, T] is below half its max over [T/4, T/2];
+/// - otherwise, when the error did not decay by half between those windows: `oscillating` when
+///   E crosses the band mid ± 10 % of its range over [T/2, T] at least 4 times (two periods),
+///   `growing` when E(T) > 2 E(T/2), else `stalled`;
+/// - otherwise `still_decaying` (decaying, but not within tolerance at the horizon).
 pub fn verdict(times: &[f64], worst: &[f64], tolerance: f64, horizon: f64) -> Verdict {
     let e0 = worst.first().copied().unwrap_or(0.0);
-    let quarter = |lo: f64, hi: f64| -> Vec<f64> {
+    let window = |lo: f64, hi: f64| -> Vec<f64> {
         times
             .iter()
             .zip(worst)
-            .filter(|(t, _)| **t >= lo * horizon && **t <= hi * horizon)
+            .filter(|(t, _)| **t >= lo * horizon - 1e-12 && **t <= hi * horizon + 1e-12)
             .map(|(_, e)| *e)
             .collect()
     };
-    let q3 = quarter(0.5, 0.75);
-    let q4 = quarter(0.75, 1.0);
     let max = |v: &[f64]| v.iter().cloned().fold(0.0_f64, f64::max);
-    let tail = max(&q4);
-    let third = max(&q3);
-    let tail_decay = (third > 0.0).then(|| tail / third);
+    let tail = max(&window(0.75, 1.0));
+    let second = max(&window(0.25, 0.5));
+    let tail_decay = (second > 0.0).then(|| tail / second);
+    let e_end = worst.last().copied().unwrap_or(0.0);
     let mut v = Verdict {
         status: "converged",
         tolerance,
@@ -360,20 +366,41 @@ pub fn verdict(times: &[f64], worst: &[f64], tolerance: f64, horizon: f64) -> Ve
         oscillation: None,
         failure: None,
     };
-    if tail <= tolerance * e0 {
+    let decaying = tail_decay.is_none_or(|r| r < 0.5);
+    if e_end <= tolerance * e0 && (decaying || tail <= tolerance * e0) {
         return v;
     }
-    let decaying = tail_decay.is_some_and(|r| r < 0.5);
     if decaying {
         v.status = "still_decaying";
         return v;
     }
-    // local maxima in the last half
-    let half: Vec<f64> = quarter(0.5, 1.0);
-    let peaks = (1..half.len().saturating_sub(1))
-        .filter(|&k| half[k] > half[k - 1] && half[k] >= half[k + 1])
-        .count();
-    if peaks >= 2 {
+    let half = window(0.5, 1.0);
+    let (lo, hi) = half
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &e| {
+            (a.min(e), b.max(e))
+        });
+    let mid = 0.5 * (lo + hi);
+    let band = 0.1 * (hi - lo);
+    let mut crossings = 0;
+    let mut side = 0i8;
+    for &e in &half {
+        let s = if e > mid + band {
+            1
+        } else if e < mid - band {
+            -1
+        } else {
+            0
+        };
+        if s != 0 && s != side {
+            if side != 0 {
+                crossings += 1;
+            }
+            side = s;
+        }
+    }
+    let e_half = window(0.5, 0.5 + 1e-9).first().copied().unwrap_or(e0);
+    if crossings >= 4 && hi > lo {
         // onset: first t with sup_{s ≥ t} E(s) ≤ 2 · amplitude
         let mut running = 0.0_f64;
         let mut onset = times.last().copied().unwrap_or(0.0);
@@ -389,9 +416,9 @@ pub fn verdict(times: &[f64], worst: &[f64], tolerance: f64, horizon: f64) -> Ve
         v.oscillation = Some(Oscillation {
             onset,
             amplitude: tail,
-            peaks,
+            peaks: crossings / 2,
         });
-    } else if tail_decay.is_some_and(|r| r > 2.0) {
+    } else if e_end > 2.0 * e_half {
         v.status = "growing";
     } else {
         v.status = "stalled";
@@ -520,6 +547,7 @@ pub fn summarise(
             check_period: setup.check_period,
             checks: setup.checks,
             seed: problem.simulation.as_ref().map_or(0, |s| s.seed),
+            own_estimate: setup.own_estimate,
         },
         x_star: setup.x_star.clone(),
         series: Series {

@@ -12,7 +12,7 @@ pub mod metrics;
 pub mod output;
 pub mod trigger;
 
-pub use dynamics::{Failure, LyapunovWeights, RunOutput, RunSetup};
+pub use dynamics::{Failure, LyapunovWeights, OwnEstimate, RunOutput, RunSetup};
 pub use metrics::{CompareReport, SimReport};
 
 use crate::config::{Problem, TriggerKind};
@@ -41,8 +41,8 @@ pub enum SimError {
 /// How to run and judge a simulation.
 #[derive(Debug, Clone)]
 pub struct SimOptions {
-    /// Converged when the worst run's error over the last quarter of the horizon is at most
-    /// `tolerance`·‖x(0) − x*‖.
+    /// Converged needs the worst run's error at the horizon to be at most
+    /// `tolerance`·‖x(0) − x*‖ (see [`metrics::verdict`]).
     pub tolerance: f64,
     /// Override of `simulation.runs`.
     pub runs: Option<usize>,
@@ -50,6 +50,8 @@ pub struct SimOptions {
     pub record_trajectory: bool,
     /// Show a progress bar on stderr when stderr is a terminal.
     pub progress: bool,
+    /// y_ii by its ODE (the compact form, default) or y_ii = x_i.
+    pub own_estimate: OwnEstimate,
 }
 
 impl Default for SimOptions {
@@ -59,6 +61,7 @@ impl Default for SimOptions {
             runs: None,
             record_trajectory: false,
             progress: false,
+            own_estimate: OwnEstimate::Ode,
         }
     }
 }
@@ -86,6 +89,7 @@ pub fn setup<'a>(
     problem: &'a Problem,
     x_star: &DVector<f64>,
     theorem: &TheoremReport,
+    own_estimate: OwnEstimate,
 ) -> Result<RunSetup<'a>, SimError> {
     let sim = problem.simulation.as_ref().ok_or(SimError::NoSimulation)?;
     let n = problem.players();
@@ -110,6 +114,7 @@ pub fn setup<'a>(
         _ => None,
     };
     Ok(RunSetup {
+        own_estimate,
         game: &problem.game,
         alpha: problem.algorithm.alpha,
         beta: problem.algorithm.beta,
@@ -189,17 +194,17 @@ pub fn simulate(
     check_options(options)?;
     let sim = problem.simulation.as_ref().ok_or(SimError::NoSimulation)?;
     let kind = law.unwrap_or(sim.trigger);
-    let setup = setup(problem, x_star, theorem)?;
+    let setup = setup(problem, x_star, theorem, options.own_estimate)?;
     let runs = options.runs.unwrap_or(sim.runs);
     let outputs = monte_carlo(
-            problem,
-            &setup,
-            kind,
-            runs,
-            sim.seed,
-            options.progress,
-            options.record_trajectory,
-        );
+        problem,
+        &setup,
+        kind,
+        runs,
+        sim.seed,
+        options.progress,
+        options.record_trajectory,
+    );
     let report = metrics::summarise(problem, &setup, kind, &outputs, theorem, options);
     Ok((report, outputs))
 }
@@ -214,7 +219,7 @@ pub fn compare(
 ) -> Result<(CompareReport, Vec<Vec<RunOutput>>), SimError> {
     check_options(options)?;
     let sim = problem.simulation.as_ref().ok_or(SimError::NoSimulation)?;
-    let setup = setup(problem, x_star, theorem)?;
+    let setup = setup(problem, x_star, theorem, options.own_estimate)?;
     let runs = options.runs.unwrap_or(sim.runs);
     let mut reports = Vec::new();
     let mut all = Vec::new();
@@ -264,4 +269,14 @@ pub fn published_theorem(problem: &Problem) -> Result<TheoremReport, crate::Erro
         c_min: alg.c.iter().cloned().fold(f64::INFINITY, f64::min),
     };
     Ok(published(&inputs))
+}
+
+/// What the simulator needs besides the problem: x* from [`crate::equilibrium::solve`] and the
+/// published Theorem 1 (the k_v source; pass another [`TheoremReport`] to [`simulate`] to swap it).
+pub fn prerequisites(problem: &Problem) -> Result<(DVector<f64>, TheoremReport), crate::Error> {
+    if problem.simulation.is_none() {
+        return Err(SimError::NoSimulation.into());
+    }
+    let e = crate::equilibrium::solve(&problem.game)?;
+    Ok((DVector::from_vec(e.x), published_theorem(problem)?))
 }

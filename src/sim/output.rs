@@ -157,7 +157,10 @@ fn actions_svg(path: &Path, r: &SimReport, run: &RunOutput) -> Result<(), Error>
     root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("{} law: actions x_i (bold), estimates y_ij, x* dashed", r.law),
+            format!(
+                "{} law: actions x_i (bold), estimates y_ij, x* dashed",
+                r.law
+            ),
             ("sans-serif", 18),
         )
         .margin(10)
@@ -294,7 +297,10 @@ fn error_svg(path: &Path, reports: &[&SimReport]) -> Result<(), Error> {
     let root = SVGBackend::new(path, (900, 500)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
     let mut chart = ChartBuilder::on(&root)
-        .caption("‖x(t) − x*‖, mean over runs (log scale)", ("sans-serif", 18))
+        .caption(
+            "‖x(t) − x*‖, mean over runs (log scale)",
+            ("sans-serif", 18),
+        )
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(70)

@@ -1,0 +1,176 @@
+//! Text form of the `simulate` and `compare` reports (Table 1 layout).
+
+use super::{fmt_num, fmt_opt};
+use crate::sim::{CompareReport, SimReport};
+use std::fmt::Write;
+
+fn row(out: &mut String, label: &str, values: impl Iterator<Item = String>) {
+    let _ = write!(out, "  {label:<22}");
+    for v in values {
+        let _ = write!(out, " {v:>12}");
+    }
+    out.push('\n');
+}
+
+fn table(out: &mut String, r: &SimReport) {
+    row(
+        out,
+        "player",
+        r.players.iter().map(|p| p.player.to_string()),
+    );
+    row(
+        out,
+        "broadcasts (mean)",
+        r.players.iter().map(|p| format!("{:.1}", p.broadcasts)),
+    );
+    row(
+        out,
+        "broadcasts (sd)",
+        r.players
+            .iter()
+            .map(|p| format!("{:.1}", p.spread.broadcasts)),
+    );
+    row(
+        out,
+        "max interval",
+        r.players.iter().map(|p| fmt_opt(p.interval_max)),
+    );
+    row(
+        out,
+        "mean interval",
+        r.players.iter().map(|p| fmt_opt(p.interval_mean)),
+    );
+    row(
+        out,
+        "min interval",
+        r.players.iter().map(|p| fmt_opt(p.interval_min)),
+    );
+}
+
+fn summary(out: &mut String, r: &SimReport) {
+    let _ = writeln!(
+        out,
+        "  communication rate Γ(T) {}   final error {}   fitted rate {}",
+        fmt_num(r.communication_rate),
+        fmt_num(r.final_error),
+        fmt_opt(r.rate)
+    );
+    let v = &r.verdict;
+    let _ = write!(
+        out,
+        "  verdict: {} (worst run: error {} over the last quarter, tolerance {} × {})",
+        v.status,
+        fmt_num(v.tail_error),
+        fmt_num(v.tolerance),
+        fmt_num(v.initial_error)
+    );
+    out.push('\n');
+    if let Some(o) = &v.oscillation {
+        let _ = writeln!(
+            out,
+            "  did not converge: sustained oscillation from t ≈ {} with amplitude {} ({} peaks)",
+            fmt_num(o.onset),
+            fmt_num(o.amplitude),
+            o.peaks
+        );
+    }
+    if let Some(f) = &v.failure {
+        let _ = writeln!(
+            out,
+            "  run {} stopped at t = {}: {} of player {} is not finite",
+            f.run,
+            fmt_num(f.time),
+            f.quantity,
+            f.player
+        );
+    }
+    let e = &r.envelope;
+    match e.k_v {
+        Some(k) => {
+            let _ = writeln!(
+                out,
+                "  envelope ({}): k_v = {}  max V/(V(0)e^(-k_v t)) = {}  first violation {}  runs violating {}",
+                e.source,
+                fmt_num(k),
+                fmt_opt(e.max_ratio),
+                e.first_violation.map_or("none".into(), fmt_num),
+                e.runs_violating.map_or("—".into(), |n| n.to_string())
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "  envelope ({}): none — {}",
+                e.source,
+                e.reason.as_deref().unwrap_or("")
+            );
+        }
+    }
+    if let Some(reason) = e.reason.as_deref().filter(|_| e.k_v.is_some()) {
+        let _ = writeln!(out, "    {reason}");
+    }
+    let z = &r.zeno;
+    let _ = writeln!(
+        out,
+        "  shortest inter-event time {} (player {}, at t = {}); Theorem 2's h0: none ({}); a-posteriori bound {}",
+        fmt_opt(z.shortest_interval),
+        z.player.map_or("—".into(), |p| p.to_string()),
+        fmt_opt(z.at_time),
+        "see JSON zeno.h0_reason",
+        fmt_opt(z.a_posteriori_bound)
+    );
+    if let Some(x) = &r.xi {
+        let _ = writeln!(
+            out,
+            "  ξ decides only when {}: {} checks per run, last at t = {}",
+            x.criterion,
+            fmt_num(x.decisive_checks),
+            fmt_opt(x.last_decisive_time)
+        );
+    }
+}
+
+/// The `simulate` report.
+pub fn render_simulate(r: &SimReport) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{} law, {} run(s), horizon {}, check period {}, step {}",
+        r.law,
+        r.runs,
+        fmt_num(r.grid.horizon),
+        fmt_num(r.grid.check_period),
+        fmt_num(r.grid.step)
+    );
+    table(&mut out, r);
+    summary(&mut out, r);
+    out
+}
+
+/// The `compare` report: Table 1 with one block per law.
+pub fn render_compare(c: &CompareReport) -> String {
+    let mut out = String::new();
+    for r in &c.laws {
+        let _ = writeln!(out, "\n{} ({} run(s))", r.law, r.runs);
+        table(&mut out, r);
+        summary(&mut out, r);
+    }
+    let _ = writeln!(out);
+    match c.xi_randomness_ends {
+        Some(t) => {
+            let _ = writeln!(
+                out,
+                "ξ changed no decision of the stochastic law after t = {} (it can only when \
+                 (δ_i/c_i) ln κ < ρ_i < (δ_i/c_i) ln(κ/a)); later savings come from the rule, not from ξ",
+                fmt_num(t)
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "ξ changed no decision of the stochastic law in any run"
+            );
+        }
+    }
+    out
+}
