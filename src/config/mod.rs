@@ -411,7 +411,7 @@ fn validate(raw: RawFile) -> Check<Problem> {
     let simulation = raw
         .simulation
         .as_ref()
-        .map(|s| validate_simulation(s, &game, n))
+        .map(|s| validate_simulation(s, &game, &algorithm, n))
         .transpose()?;
     Ok(Problem {
         game,
@@ -748,6 +748,34 @@ fn validate_algorithm(raw: &RawAlgorithm, g: &Digraph, n: usize) -> Check<Algori
             delta0,
         )?,
     };
+    // Yi et al. (2018): λ_i ∈ [0, 1] (here (0, 1], λ_i = 0 would leave χ_i undriven) and
+    // θ_i > (1 − λ_i)/θ_i with the decay rate θ_i
+    for i in 0..n {
+        let key = |name: &str| match dynamic.and_then(|d| match name {
+            "lambda" => d.lambda.as_ref(),
+            _ => d.theta.as_ref(),
+        }) {
+            Some(v) if v.list_len().is_some() => format!("algorithm.dynamic.{name}[{i}]"),
+            _ => format!("algorithm.dynamic.{name}"),
+        };
+        let (theta, lambda) = (dynamic_law.theta[i], dynamic_law.lambda[i]);
+        if lambda > 1.0 {
+            return Err(invalid(
+                key("lambda"),
+                format!("λ_{} = {lambda} must lie in (0, 1] (Yi et al. 2018)", i + 1),
+            ));
+        }
+        if theta * theta <= 1.0 - lambda {
+            return Err(invalid(
+                key("theta"),
+                format!(
+                    "θ_{} = {theta} must satisfy θ² > 1 − λ = {} (Yi et al. 2018: θ > (1 − λ)/θ)",
+                    i + 1,
+                    1.0 - lambda
+                ),
+            ));
+        }
+    }
     let period = positive(
         "algorithm.periodic.period",
         raw.periodic.as_ref().and_then(|p| p.period).unwrap_or(0.1),
@@ -769,7 +797,12 @@ fn validate_algorithm(raw: &RawAlgorithm, g: &Digraph, n: usize) -> Check<Algori
     })
 }
 
-fn validate_simulation(raw: &RawSimulation, game: &Game, n: usize) -> Check<Simulation> {
+fn validate_simulation(
+    raw: &RawSimulation,
+    game: &Game,
+    algorithm: &Algorithm,
+    n: usize,
+) -> Check<Simulation> {
     let x0 = per_player("simulation.x0", &raw.x0, n)?;
     for i in 0..n {
         if x0[i] < game.lower[i] || x0[i] > game.upper[i] {
@@ -831,6 +864,15 @@ fn validate_simulation(raw: &RawSimulation, game: &Game, n: usize) -> Check<Simu
         return Err(invalid(
             "simulation.check_period",
             format!("check_period {check_period} exceeds horizon {horizon}"),
+        ));
+    }
+    if algorithm.period < check_period * (1.0 - 1e-9) {
+        return Err(invalid(
+            "algorithm.periodic.period",
+            format!(
+                "period {} is shorter than simulation.check_period {check_period}: events are only checked every check_period",
+                algorithm.period
+            ),
         ));
     }
     let runs = raw.runs.unwrap_or(100);

@@ -53,8 +53,9 @@ pub struct Envelope {
 /// A sustained oscillation instead of convergence.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Oscillation {
-    /// From this time on the error's envelope (its running maximum from the end) stays within
-    /// a factor 2 of the amplitude.
+    /// From this time on the error's envelope stays within a factor 2 of the amplitude: the
+    /// later of the first t with sup_{s ≥ t} E(s) ≤ 2·amplitude and the first t with
+    /// E(t) ≥ amplitude/2.
     pub onset: f64,
     /// max of ‖x(t) − x*‖ over the last quarter of the horizon (worst run).
     pub amplitude: f64,
@@ -401,17 +402,24 @@ pub fn verdict(times: &[f64], worst: &[f64], tolerance: f64, horizon: f64) -> Ve
     }
     let e_half = window(0.5, 0.5 + 1e-9).first().copied().unwrap_or(e0);
     if crossings >= 4 && hi > lo {
-        // onset: first t with sup_{s ≥ t} E(s) ≤ 2 · amplitude
+        // onset: the later of the first t with sup_{s ≥ t} E(s) ≤ 2·amplitude (decayed into
+        // the cycle) and the first t with E(t) ≥ amplitude/2 (grown into it)
         let mut running = 0.0_f64;
-        let mut onset = times.last().copied().unwrap_or(0.0);
+        let mut settled = times.last().copied().unwrap_or(0.0);
         for k in (0..worst.len()).rev() {
             running = running.max(worst[k]);
             if running <= 2.0 * tail {
-                onset = times[k];
+                settled = times[k];
             } else {
                 break;
             }
         }
+        let reached = times
+            .iter()
+            .zip(worst)
+            .find(|(_, e)| **e >= 0.5 * tail)
+            .map_or(0.0, |(t, _)| *t);
+        let onset = settled.max(reached);
         v.status = "oscillating";
         v.oscillation = Some(Oscillation {
             onset,

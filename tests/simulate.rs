@@ -1,0 +1,540 @@
+//! The event-triggered simulator (issue #4): exact y integration, thread-count independence,
+//! metrics recomputed from the recorded events, the convergence verdict, the linearised decay
+//! rate, and the example of the paper.
+
+mod common;
+
+use nalgebra::{DMatrix, DVector};
+use nse_check::config::{Problem, TriggerKind};
+use nse_check::game::PseudoGradient;
+use nse_check::report::to_json;
+use nse_check::sim::{
+    self, dynamics, metrics, trigger, OwnEstimate, RunOutput, SimOptions, SimReport,
+};
+use nse_check::theorem::TheoremReport;
+
+const EXAMPLE: &str = include_str!("../examples/spectrum_access.toml");
+const OSCILLATION: &str = include_str!("data/oscillation.toml");
+
+fn problem(text: &str) -> Problem {
+    Problem::from_toml_str(text).unwrap()
+}
+
+fn prerequisites(p: &Problem) -> (DVector<f64>, TheoremReport) {
+    sim::prerequisites(p).unwrap()
+}
+
+fn simulate(p: &Problem, law: TriggerKind, options: &SimOptions) -> (SimReport, Vec<RunOutput>) {
+    let (x, t) = prerequisites(p);
+    sim::simulate(p, Some(law), &x, &t, options).unwrap()
+}
+
+/// A three-player game for the reference tests, with `cost` and `extra` spliced in.
+fn three_player(cost: &str, algorithm_extra: &str, sim_extra: &str) -> String {
+    format!(
+        r#"
+[game]
+lower = -10.0
+upper = 10.0
+[game.cost]
+{cost}
+[graph]
+edges = [[1, 2], [2, 3], [3, 1], [2, 1]]
+[algorithm]
+alpha = 0.3
+beta = 2.0
+sigma = 0.2
+eta = 10.0
+kappa = 1.075
+c = 1.0
+a = 0.05
+{algorithm_extra}
+[simulation]
+x0 = [1.0, -2.0, 3.0]
+y0 = [[0.5, -1.0, 2.0], [1.5, -2.5, 2.0], [0.0, 0.0, 0.0]]
+{sim_extra}
+"#
+    )
+}
+
+const LQ: &str = r#"model = "linear_quadratic"
+matrix = [[2.0, 0.5, 0.3], [0.4, 1.5, -0.2], [0.1, 0.3, 1.8]]
+offset = [-1.0, 0.5, -2.0]"#;
+
+const SPECTRUM_NONLINEAR: &str = r#"model = "spectrum_access"
+m = [5.7, 10.7, 10.3]
+q = [0.11, 0.12, 0.13]
+r = 20.0
+snr_db = [12.0, 14.0, 15.0]
+ber_target = 1e-4
+tau = 1.5"#;
+
+/// Reference: the whole state (x, y) integrated by RK4 at `substeps` sub-steps per simulator
+/// step, with the N²×N² matrix H = L ⊗ I_N + B_0 formed densely and ẏ = −βH(ŷ − 1⊗x̂)
+/// re-evaluated at every stage, the periodic schedule applied at the same check instants.
+/// Returns x(t_k), y(t_k) at every check.
+fn dense_reference(p: &Problem, period: f64, substeps: usize) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let n = p.players();
+    let s = p.simulation.as_ref().unwrap();
+    let g = &p.network;
+    let l = g.laplacian();
+    let mut h = DMatrix::<f64>::zeros(n * n, n * n);
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                h[(i * n + j, k * n + j)] += l[(i, k)];
+            }
+            h[(i * n + j, i * n + j)] += g.weight(i, j);
+        }
+    }
+    let (alpha, beta) = (p.algorithm.alpha, p.algorithm.beta);
+    let (checks, steps) = sim::grid(s.horizon, s.step, s.check_period);
+    let h_step = s.check_period / (steps * substeps) as f64;
+    let mut x = DVector::from_vec(s.x0.clone());
+    let mut y = DVector::from_vec(s.y0.iter().flatten().cloned().collect());
+    let mut x_hat = x.clone();
+    let mut y_hat = y.clone();
+    let mut last = vec![0.0; n];
+    let rhs = |x: &DVector<f64>, y: &DVector<f64>, x_hat: &DVector<f64>, y_hat: &DVector<f64>| {
+        let xdot = DVector::from_fn(n, |i, _| {
+            let yi: Vec<f64> = (0..n).map(|j| y[i * n + j]).collect();
+            let gi = p.game.cost.partial_gradient(i, &yi);
+            p.game.project_coordinate(i, x[i] - alpha * gi) - x[i]
+        });
+        let stacked = DVector::from_fn(n * n, |r, _| y_hat[r] - x_hat[r % n]);
+        let ydot = -beta * (&h * stacked);
+        (xdot, ydot)
+    };
+    let mut xs = vec![x.iter().cloned().collect::<Vec<_>>()];
+    let mut ys = vec![y.iter().cloned().collect::<Vec<_>>()];
+    for k in 1..=checks {
+        for _ in 0..steps * substeps {
+            let (k1x, k1y) = rhs(&x, &y, &x_hat, &y_hat);
+            let (k2x, k2y) = rhs(
+                &(&x + 0.5 * h_step * &k1x),
+                &(&y + 0.5 * h_step * &k1y),
+                &x_hat,
+                &y_hat,
+            );
+            let (k3x, k3y) = rhs(
+                &(&x + 0.5 * h_step * &k2x),
+                &(&y + 0.5 * h_step * &k2y),
+                &x_hat,
+                &y_hat,
+            );
+            let (k4x, k4y) = rhs(&(&x + h_step * &k3x), &(&y + h_step * &k3y), &x_hat, &y_hat);
+            x += h_step / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
+            y += h_step / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y);
+        }
+        let t = k as f64 * s.check_period;
+        for i in 0..n {
+            if t - last[i] >= period * (1.0 - 1e-9) {
+                x_hat[i] = x[i];
+                for j in 0..n {
+                    y_hat[i * n + j] = y[i * n + j];
+                }
+                last[i] = t;
+            }
+        }
+        xs.push(x.iter().cloned().collect());
+        ys.push(y.iter().cloned().collect());
+    }
+    (xs, ys)
+}
+
+fn assert_matches_reference(cost: &str) {
+    let text = three_player(
+        cost,
+        "[algorithm.periodic]\nperiod = 0.1",
+        "horizon = 3.0\nstep = 0.005\ncheck_period = 0.025\nruns = 1\nseed = 1\ntrigger = \"periodic\"",
+    );
+    let text = if cost.contains("spectrum_access") {
+        text.replace("lower = -10.0", "lower = 0.0")
+            // a box no trajectory reaches: a kink of the projection would cost RK4 its order
+            .replace("upper = 10.0", "upper = 100.0")
+            .replace("x0 = [1.0, -2.0, 3.0]", "x0 = [8.0, 10.0, 12.0]")
+            // S^{1/2} has an unbounded derivative at S = 0: keep every estimate's sum away
+            .replace(
+                "y0 = [[0.5, -1.0, 2.0], [1.5, -2.5, 2.0], [0.0, 0.0, 0.0]]",
+                "y0 = [[7.5, 9.0, 12.0], [8.5, 10.5, 13.0], [9.0, 11.0, 11.0]]",
+            )
+    } else {
+        text
+    };
+    let p = problem(&text);
+    assert_eq!(
+        p.game.cost.affine().is_some(),
+        cost.contains("linear_quadratic")
+    );
+    let (x_star, theorem) = prerequisites(&p);
+    let setup = sim::setup(&p, &x_star, &theorem, OwnEstimate::Ode).unwrap();
+    let mut law = trigger::law_for(TriggerKind::Periodic, &p.algorithm, p.players());
+    let mut rng = sim::run_rng(1, 0);
+    let out = dynamics::run(&setup, law.as_mut(), &mut rng, true);
+    let (xs, ys) = out.trajectory.unwrap();
+    let (rx, ry) = dense_reference(&p, 0.1, 20);
+    assert_eq!(xs.len(), rx.len());
+    let mut worst_y: f64 = 0.0;
+    let mut worst_x: f64 = 0.0;
+    for k in 0..xs.len() {
+        for (a, b) in ys[k].iter().zip(&ry[k]) {
+            worst_y = worst_y.max((a - b).abs());
+        }
+        for (a, b) in xs[k].iter().zip(&rx[k]) {
+            worst_x = worst_x.max((a - b).abs());
+        }
+    }
+    // y is exact between events (RK4 on a constant right-hand side is exact too, so only
+    // rounding separates them); x differs by RK4's O(h⁴) error at step 0.005
+    assert!(
+        worst_y < 1e-11,
+        "y differs from the reference by {worst_y:e}"
+    );
+    assert!(
+        worst_x < 1e-9,
+        "x differs from the reference by {worst_x:e}"
+    );
+}
+
+#[test]
+fn exact_y_integration_matches_a_fine_step_dense_reference_affine_model() {
+    assert_matches_reference(LQ);
+}
+
+#[test]
+fn exact_y_integration_matches_a_fine_step_dense_reference_nonlinear_model() {
+    assert_matches_reference(SPECTRUM_NONLINEAR);
+}
+
+/// A variant of the example in which ξ decides events (σ small), so the runs differ.
+fn random_example() -> Problem {
+    let text = EXAMPLE
+        .replace("sigma = \"0.8/d_in\"", "sigma = 0.001")
+        .replace("horizon = 35.0", "horizon = 5.0")
+        .replace("runs = 100", "runs = 12");
+    problem(&text)
+}
+
+#[test]
+fn json_is_identical_with_one_and_two_threads() {
+    let p = random_example();
+    let (x, t) = prerequisites(&p);
+    let options = SimOptions::default();
+    let run_with = |k: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(k)
+            .build()
+            .unwrap()
+            .install(|| {
+                let (r, _) = sim::simulate(&p, None, &x, &t, &options).unwrap();
+                let (c, _) = sim::compare(
+                    &p,
+                    &[TriggerKind::Stochastic, TriggerKind::Static],
+                    &x,
+                    &t,
+                    &options,
+                )
+                .unwrap();
+                (to_json(&r).unwrap(), to_json(&c).unwrap())
+            })
+    };
+    let one = run_with(1);
+    let two = run_with(2);
+    assert_eq!(one.0, two.0);
+    assert_eq!(one.1, two.1);
+    // and the runs really are random: the spread of some broadcast count is not zero
+    let (r, _) = sim::simulate(&p, None, &x, &t, &options).unwrap();
+    assert!(r.players.iter().any(|pl| pl.spread.broadcasts > 0.0));
+}
+
+#[test]
+fn gamma_and_interval_statistics_recomputed_from_events() {
+    let p = random_example();
+    let (r, runs) = simulate(&p, TriggerKind::Stochastic, &SimOptions::default());
+    let n = p.players();
+    assert_eq!(runs.len(), 12);
+    let cp = r.grid.check_period;
+    for i in 0..n {
+        let mut counts = Vec::new();
+        let (mut mins, mut means, mut maxs) = (Vec::new(), Vec::new(), Vec::new());
+        for o in &runs {
+            let ev = &o.events[i];
+            counts.push(ev.len() as f64);
+            let mut times = vec![0.0];
+            times.extend(ev.iter().cloned());
+            let iv: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+            if !iv.is_empty() {
+                mins.push(iv.iter().cloned().fold(f64::INFINITY, f64::min));
+                maxs.push(iv.iter().cloned().fold(0.0, f64::max));
+                means.push(iv.iter().sum::<f64>() / iv.len() as f64);
+            }
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let pl = &r.players[i];
+        assert!((pl.broadcasts - mean(&counts)).abs() < 1e-12);
+        let sd = (counts
+            .iter()
+            .map(|c| (c - mean(&counts)).powi(2))
+            .sum::<f64>()
+            / counts.len() as f64)
+            .sqrt();
+        assert!((pl.spread.broadcasts - sd).abs() < 1e-12);
+        assert!((pl.interval_min.unwrap() - mean(&mins)).abs() < 1e-12);
+        assert!((pl.interval_mean.unwrap() - mean(&means)).abs() < 1e-12);
+        assert!((pl.interval_max.unwrap() - mean(&maxs)).abs() < 1e-12);
+    }
+    // Γ(t_k): broadcasts in (0, t_k] over N·k, mean over runs
+    for k in [1, 7, r.grid.checks / 2, r.grid.checks] {
+        let t = k as f64 * cp;
+        let g: f64 = runs
+            .iter()
+            .map(|o| {
+                let c: usize = o
+                    .events
+                    .iter()
+                    .map(|ev| ev.iter().filter(|&&e| e <= t + 1e-9).count())
+                    .sum();
+                c as f64 / (n * k) as f64
+            })
+            .sum::<f64>()
+            / runs.len() as f64;
+        assert!((r.series.gamma[k] - g).abs() < 1e-12, "Γ({t}) {g}");
+    }
+    assert!((r.communication_rate - r.series.gamma[r.grid.checks]).abs() < 1e-15);
+    // every event lies on the check grid
+    for o in &runs {
+        for ev in &o.events {
+            for &t in ev {
+                assert!(((t / cp).round() * cp - t).abs() < 1e-9);
+            }
+        }
+    }
+}
+
+/// The Jacobian of the linearised closed loop under continuous communication (ŷ = y, x̂ = x),
+/// no active constraint, for an affine F(x) = Mx + b, ordered (x, y) with y_ij at N + iN + j:
+/// ẋ_i = −α Σ_j M_ij y_ij, ẏ_ij = −β[Σ_k a_ik (y_ij − y_kj) + a_ij (y_ij − x_j)].
+fn linear_closed_loop(p: &Problem, m: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = p.players();
+    let g = &p.network;
+    let (alpha, beta) = (p.algorithm.alpha, p.algorithm.beta);
+    let dim = n + n * n;
+    let mut a = DMatrix::<f64>::zeros(dim, dim);
+    for i in 0..n {
+        for j in 0..n {
+            a[(i, n + i * n + j)] = -alpha * m[(i, j)];
+        }
+    }
+    for i in 0..n {
+        for j in 0..n {
+            let row = n + i * n + j;
+            for k in 0..n {
+                let w = g.weight(i, k);
+                a[(row, row)] -= beta * w;
+                a[(row, n + k * n + j)] += beta * w;
+            }
+            a[(row, row)] -= beta * g.weight(i, j);
+            a[(row, j)] += beta * g.weight(i, j);
+        }
+    }
+    a
+}
+
+fn spectral_abscissa(a: &DMatrix<f64>) -> f64 {
+    a.complex_eigenvalues()
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+#[test]
+fn continuous_law_with_small_alpha_matches_the_linearised_decay_rate() {
+    // symmetric positive definite M: the slow modes are real; α small: they are the x modes
+    let text = three_player(
+        r#"model = "linear_quadratic"
+matrix = [[2.0, 0.5, 0.3], [0.5, 1.5, -0.2], [0.3, -0.2, 1.8]]
+offset = [-1.0, 0.5, -2.0]"#,
+        "",
+        "horizon = 120.0\nstep = 0.005\ncheck_period = 0.005\nruns = 1\nseed = 1\ntrigger = \"continuous\"",
+    )
+    .replace("alpha = 0.3", "alpha = 0.1");
+    let p = problem(&text);
+    let (m, _) = p.game.cost.affine().unwrap();
+    let (r, _) = simulate(&p, TriggerKind::Continuous, &SimOptions::default());
+    // x* is interior, so no constraint is active near it
+    assert!(r
+        .x_star
+        .iter()
+        .all(|&v| v > p.game.lower[0] + 1.0 && v < p.game.upper[0] - 1.0));
+    let abscissa = spectral_abscissa(&linear_closed_loop(&p, &m));
+    assert!(abscissa < 0.0);
+    let rate = r.rate.unwrap();
+    assert!(
+        (rate + abscissa).abs() < 0.01 * abscissa.abs(),
+        "fitted rate {rate} vs spectral abscissa {abscissa}"
+    );
+    assert!(r.converged, "{:?}", r.verdict);
+}
+
+#[test]
+fn sustained_oscillation_is_detected_as_not_converged() {
+    let p = problem(OSCILLATION);
+    // the justification of the test case: x* = 0 is interior and linearly unstable
+    let (m, b) = p.game.cost.affine().unwrap();
+    assert_eq!(b, DVector::zeros(2));
+    let abscissa = spectral_abscissa(&linear_closed_loop(&p, &m));
+    assert!(abscissa > 0.0, "x* is stable: {abscissa}");
+    let (r, _) = simulate(&p, TriggerKind::Continuous, &SimOptions::default());
+    assert!(!r.converged);
+    assert_eq!(r.verdict.status, "oscillating");
+    let osc = r.verdict.oscillation.as_ref().unwrap();
+    assert!(osc.amplitude > 0.1, "{osc:?}");
+    assert!(osc.onset < 0.75 * r.grid.horizon, "{osc:?}");
+    assert_eq!(r.exit_code(), 1);
+    // and the same game with α = 0.5 (x* linearly stable) is not called oscillating
+    let stable = problem(&OSCILLATION.replace("alpha = 2.0", "alpha = 0.5"));
+    let abscissa = spectral_abscissa(&linear_closed_loop(&stable, &m));
+    assert!(abscissa < 0.0);
+    let (r, _) = simulate(&stable, TriggerKind::Continuous, &SimOptions::default());
+    assert_ne!(r.verdict.status, "oscillating");
+}
+
+#[test]
+fn the_example_converges_to_x_star_within_its_horizon() {
+    let p = problem(EXAMPLE);
+    let (r, runs) = simulate(&p, TriggerKind::Stochastic, &SimOptions::default());
+    assert_eq!(runs.len(), 100);
+    assert!(r.converged, "{:?}", r.verdict);
+    assert!(r.final_error < 0.01 * r.verdict.initial_error);
+    // x* is the paper's [2.000, 3.987, 6.011, 8.018, 9.990]
+    let paper = [2.000, 3.987, 6.011, 8.018, 9.990];
+    for (a, b) in r.x_star.iter().zip(paper) {
+        assert!((a - b).abs() < 5e-4, "{:?}", r.x_star);
+    }
+}
+
+#[test]
+fn on_the_example_stochastic_broadcasts_no_more_than_deterministic() {
+    let p = problem(EXAMPLE);
+    let (x, t) = prerequisites(&p);
+    let (c, _) = sim::compare(
+        &p,
+        &[TriggerKind::Stochastic, TriggerKind::Deterministic],
+        &x,
+        &t,
+        &SimOptions::default(),
+    )
+    .unwrap();
+    let (s, d) = (&c.laws[0], &c.laws[1]);
+    assert_eq!(s.runs, 100);
+    for (a, b) in s.players.iter().zip(&d.players) {
+        assert!(a.broadcasts <= b.broadcasts, "player {}", a.player);
+    }
+    assert!(s.communication_rate <= d.communication_rate);
+}
+
+#[test]
+fn a_non_finite_state_stops_the_run_and_reports_time_and_player() {
+    // β·check_period = 100: the held ẏ overshoots by a factor ≈ 100 per check, y overflows
+    let text = common::TWO_PLAYER
+        .replace("beta = 100.0", "beta = 1000.0")
+        .replace("check_period = 0.01", "check_period = 0.1")
+        .replace("horizon = 5.0", "horizon = 40.0")
+        .replace("step = 0.001", "step = 0.01");
+    let p = problem(&text);
+    let (r, runs) = simulate(&p, TriggerKind::Continuous, &SimOptions::default());
+    let f = r.verdict.failure.as_ref().expect("a failure");
+    assert_eq!(r.verdict.status, "non_finite");
+    assert!(!r.converged);
+    assert!(f.time > 0.0 && f.time < 40.0);
+    assert!(f.player == 1 || f.player == 2);
+    assert_eq!(runs[0].failure.as_ref().unwrap().time, f.time);
+    // the recorded series stop where the run stopped
+    assert!(runs[0].error.iter().all(|e| e.is_finite()));
+    assert!(to_json(&r).is_ok());
+}
+
+#[test]
+fn envelope_is_checked_when_theorem_1_gives_k_v() {
+    // the two-player file satisfies the published Theorem 1 (tests/cli.rs)
+    let p = problem(common::TWO_PLAYER);
+    let (r, runs) = simulate(&p, TriggerKind::Stochastic, &SimOptions::default());
+    let e = &r.envelope;
+    let k_v = e.k_v.expect("k_v");
+    assert!(k_v > 0.0);
+    let max_ratio = e.max_ratio.unwrap();
+    // recompute the ratio from the recorded V
+    let mut worst: f64 = 0.0;
+    for o in &runs {
+        let v = o.lyapunov.as_ref().unwrap();
+        for (k, vk) in v.iter().enumerate() {
+            let t = k as f64 * r.grid.check_period;
+            worst = worst.max(vk / (v[0] * (-k_v * t).exp()));
+        }
+    }
+    assert!((worst - max_ratio).abs() <= 1e-12 * worst);
+    assert_eq!(e.first_violation.is_some(), max_ratio > 1.0 + 1e-9);
+}
+
+#[test]
+fn the_paper_example_has_no_published_k_v_and_says_why() {
+    let p = problem(EXAMPLE);
+    let (r, _) = simulate(
+        &p,
+        TriggerKind::Deterministic,
+        &SimOptions {
+            runs: Some(1),
+            ..SimOptions::default()
+        },
+    );
+    assert!(r.envelope.k_v.is_none());
+    assert!(r.envelope.max_ratio.is_none() && r.envelope.first_violation.is_none());
+    assert!(r.envelope.reason.as_deref().unwrap().contains("k_v"));
+}
+
+#[test]
+fn xi_decides_only_inside_its_window_and_stops_early() {
+    let p = random_example();
+    let (r, _) = simulate(&p, TriggerKind::Stochastic, &SimOptions::default());
+    let xi = r.xi.as_ref().unwrap();
+    assert!(xi.decisive_checks > 0.0);
+    // window width (δ0/c) ln(1/a) e^{−ηt}: by t = 4 it is 3·e^{−40} ≈ 10⁻¹⁷
+    assert!(xi.last_decisive_time.unwrap() < 4.0);
+}
+
+#[test]
+fn verdict_on_synthetic_errors() {
+    let times: Vec<f64> = (0..=400).map(|k| k as f64 * 0.1).collect();
+    let decay: Vec<f64> = times.iter().map(|t| (-0.5 * t).exp()).collect();
+    assert_eq!(
+        metrics::verdict(&times, &decay, 1e-2, 40.0).status,
+        "converged"
+    );
+    let slow: Vec<f64> = times.iter().map(|t| (-0.05 * t).exp()).collect();
+    assert_eq!(
+        metrics::verdict(&times, &slow, 1e-2, 40.0).status,
+        "still_decaying"
+    );
+    let cycle: Vec<f64> = times.iter().map(|t| 1.0 + 0.5 * (2.0 * t).sin()).collect();
+    let v = metrics::verdict(&times, &cycle, 1e-2, 40.0);
+    assert_eq!(v.status, "oscillating");
+    assert!((v.oscillation.unwrap().amplitude - 1.5).abs() < 0.01);
+    let flat = vec![1.0; times.len()];
+    assert_eq!(
+        metrics::verdict(&times, &flat, 1e-2, 40.0).status,
+        "stalled"
+    );
+    let grow: Vec<f64> = times.iter().map(|t| (0.1 * t).exp()).collect();
+    assert_eq!(
+        metrics::verdict(&times, &grow, 1e-2, 40.0).status,
+        "growing"
+    );
+}
+
+#[test]
+fn fitted_rate_of_an_exponential() {
+    let times: Vec<f64> = (0..=100).map(|k| k as f64 * 0.1).collect();
+    let e: Vec<f64> = times.iter().map(|t| 3.0 * (-0.7 * t).exp()).collect();
+    let rate = metrics::fitted_rate(&times, &[e], 3.0).unwrap();
+    assert!((rate - 0.7).abs() < 1e-12);
+}
