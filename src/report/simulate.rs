@@ -112,11 +112,10 @@ fn summary(out: &mut String, r: &SimReport) {
     let z = &r.zeno;
     let _ = writeln!(
         out,
-        "  shortest inter-event time {} (player {}, at t = {}); Theorem 2's h0: none ({}); a-posteriori bound {}",
+        "  shortest inter-event time {} (player {}, at t = {}); Theorem 2's h0: none (see JSON zeno.h0_reason); a-posteriori bound {}",
         fmt_opt(z.shortest_interval),
         z.player.map_or("—".into(), |p| p.to_string()),
         fmt_opt(z.at_time),
-        "see JSON zeno.h0_reason",
         fmt_opt(z.a_posteriori_bound)
     );
     if let Some(x) = &r.xi {

@@ -79,6 +79,9 @@ pub struct Failure {
     pub quantity: &'static str,
 }
 
+/// x(t_k) and y(t_k) (row-major y_ij) at every check.
+pub type Trajectory = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+
 /// What one run records, at t = 0 and at every check (truncated at a failure).
 #[derive(Debug, Clone)]
 pub struct RunOutput {
@@ -100,7 +103,7 @@ pub struct RunOutput {
     pub max_derivative: f64,
     pub failure: Option<Failure>,
     /// x(t_k) and y(t_k) (row-major y_ij) when recorded.
-    pub trajectory: Option<(Vec<Vec<f64>>, Vec<Vec<f64>>)>,
+    pub trajectory: Option<Trajectory>,
 }
 
 struct State {
