@@ -538,3 +538,31 @@ fn fitted_rate_of_an_exponential() {
     let rate = metrics::fitted_rate(&times, &[e], 3.0).unwrap();
     assert!((rate - 0.7).abs() < 1e-12);
 }
+
+#[test]
+fn on_the_example_xi_never_decides_so_stochastic_equals_deterministic() {
+    // a witness for the report: on the example every positive c_i ρ_i/δ_i seen at a check lies
+    // above ln(κ/a), so no ξ ∈ (a, 1) could change any decision and every run of the stochastic
+    // law is the deterministic run
+    let p = problem(EXAMPLE);
+    let (x, t) = prerequisites(&p);
+    let options = SimOptions {
+        runs: Some(20),
+        ..SimOptions::default()
+    };
+    let (c, runs) = sim::compare(
+        &p,
+        &[TriggerKind::Stochastic, TriggerKind::Deterministic],
+        &x,
+        &t,
+        &options,
+    )
+    .unwrap();
+    let xi = c.laws[0].xi.as_ref().unwrap();
+    assert_eq!(xi.decisive_checks, 0.0);
+    assert!(xi.smallest_scaled_rho.unwrap() > xi.window[1]);
+    assert!(c.xi_randomness_ends.is_none());
+    for o in &runs[0] {
+        assert_eq!(o.events, runs[1][0].events);
+    }
+}

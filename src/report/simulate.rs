@@ -121,10 +121,13 @@ fn summary(out: &mut String, r: &SimReport) {
     if let Some(x) = &r.xi {
         let _ = writeln!(
             out,
-            "  ξ decides only when {}: {} checks per run, last at t = {}",
+            "  ξ decides only when {}: {} checks per run, last at t = {}; smallest c_i ρ_i/δ_i > 0 seen {} (window ({}, {}))",
             x.criterion,
             fmt_num(x.decisive_checks),
-            fmt_opt(x.last_decisive_time)
+            fmt_opt(x.last_decisive_time),
+            fmt_opt(x.smallest_scaled_rho),
+            fmt_num(x.window[0]),
+            fmt_num(x.window[1])
         );
     }
 }

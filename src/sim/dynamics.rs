@@ -98,6 +98,8 @@ pub struct RunOutput {
     /// Checks at which ξ decided a broadcast decision, and the last such time.
     pub xi_decisive_checks: u64,
     pub xi_decisive_last: Option<f64>,
+    /// The smallest c_i ρ_i/δ_i with ρ_i > 0 at a check (stochastic law).
+    pub smallest_scaled_rho: Option<f64>,
     /// Largest |ẋ_i| and ‖ẏ_i‖ seen (at step starts and after events): an observed Z_0 of
     /// (deriv_bound).
     pub max_derivative: f64,
@@ -326,6 +328,7 @@ pub fn run(
         cumulative_broadcasts: vec![0],
         xi_decisive_checks: 0,
         xi_decisive_last: None,
+        smallest_scaled_rho: None,
         max_derivative: 0.0,
         failure: None,
         trajectory: record_trajectory.then(|| (vec![s.x.clone()], vec![s.y.clone()])),
@@ -456,6 +459,9 @@ pub fn run(
             let d = law.decide(i, &input, rng);
             decisions[i] = d.broadcast;
             xi_decisive |= d.xi_decisive;
+            if let Some(v) = d.scaled_rho {
+                out.smallest_scaled_rho = Some(out.smallest_scaled_rho.map_or(v, |m| m.min(v)));
+            }
             any |= d.broadcast;
         }
         if xi_decisive {

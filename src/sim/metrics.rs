@@ -82,7 +82,7 @@ pub struct Verdict {
     pub initial_error: f64,
     /// max of E over the last quarter of the horizon.
     pub tail_error: f64,
-    /// max of E over [3T/4, T] divided by its max over [T/4, T/2] (< 0.5: still decaying).
+    /// max of E over [3T/4, T] divided by its max over [T/4, T/2] (< 0.9: still decaying).
     pub tail_decay: Option<f64>,
     pub oscillation: Option<Oscillation>,
     pub failure: Option<RunFailure>,
@@ -118,6 +118,11 @@ pub struct XiEffect {
     pub decisive_checks: f64,
     /// The last check time, over all runs, with ρ_i in the window: after it ξ decided nothing.
     pub last_decisive_time: Option<f64>,
+    /// The smallest c_i ρ_i/δ_i over all checks with ρ_i > 0 (all runs): ξ decides when it lies
+    /// in (ln κ, ln(κ/a)), so this shows how close the law came to letting ξ decide.
+    pub smallest_scaled_rho: Option<f64>,
+    /// ln κ and ln(κ/a), the window for c_i ρ_i/δ_i.
+    pub window: [f64; 2],
 }
 
 /// The time grid actually simulated.
@@ -338,8 +343,8 @@ pub fn fitted_rate(times: &[f64], errors: &[Vec<f64>], scale: f64) -> Option<f64
 
 /// The verdict on E(t) (see [`Verdict`]), with T the horizon:
 /// - `converged`: E(T) ≤ tolerance · E(0) and the error still decays: max of E over
-///   [3T/4, T] is below half its max over [T/4, T/2];
-/// - otherwise, when the error did not decay by half between those windows: `oscillating` when
+///   [3T/4, T] is below 0.9 times its max over [T/4, T/2];
+/// - otherwise, when the error did not decay by 10 % between those windows: `oscillating` when
 ///   E crosses the band mid ± 10 % of its range over [T/2, T] at least 4 times (two periods),
 ///   `growing` when E(T) > 2 E(T/2), else `stalled`;
 /// - otherwise `still_decaying` (decaying, but not within tolerance at the horizon).
@@ -367,7 +372,7 @@ pub fn verdict(times: &[f64], worst: &[f64], tolerance: f64, horizon: f64) -> Ve
         oscillation: None,
         failure: None,
     };
-    let decaying = tail_decay.is_none_or(|r| r < 0.5);
+    let decaying = tail_decay.is_none_or(|r| r < 0.9);
     if e_end <= tolerance * e0 && (decaying || tail <= tolerance * e0) {
         return v;
     }
@@ -536,6 +541,11 @@ pub fn summarise(
             .iter()
             .filter_map(|o| o.xi_decisive_last)
             .reduce(f64::max),
+        smallest_scaled_rho: outputs
+            .iter()
+            .filter_map(|o| o.smallest_scaled_rho)
+            .reduce(f64::min),
+        window: [alg.kappa.ln(), (alg.kappa / alg.a).ln()],
     });
     SimReport {
         law: kind.name(),

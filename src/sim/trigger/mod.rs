@@ -36,13 +36,16 @@ pub struct CheckInput {
 }
 
 /// A law's decision for one player at one check.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Decision {
     /// γ_i(t) = 1.
     pub broadcast: bool,
     /// The random ξ_i(t) decided it: the same state with another ξ ∈ (a, 1) could have given the
     /// other decision (only the stochastic law sets this).
     pub xi_decisive: bool,
+    /// c_i ρ_i/δ_i when ρ_i > 0 and δ_i > 0 (the stochastic law only): ξ decides exactly when it
+    /// lies in (ln κ, ln(κ/a)).
+    pub scaled_rho: Option<f64>,
 }
 
 impl Decision {
@@ -50,6 +53,7 @@ impl Decision {
         Self {
             broadcast,
             xi_decisive: false,
+            scaled_rho: None,
         }
     }
 }

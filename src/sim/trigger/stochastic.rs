@@ -126,6 +126,7 @@ impl TriggerLaw for Stochastic {
         Decision {
             broadcast: r > scale * (self.kappa.ln() - xi.ln()),
             xi_decisive: r > low && r < high,
+            scaled_rho: (r > 0.0 && scale > 0.0).then(|| r / scale),
         }
     }
 
