@@ -566,3 +566,12 @@ fn on_the_example_xi_never_decides_so_stochastic_equals_deterministic() {
         assert_eq!(o.events, runs[1][0].events);
     }
 }
+
+#[test]
+fn the_default_period_is_at_least_one_check() {
+    let text = common::TWO_PLAYER.replace("check_period = 0.01", "check_period = 0.2");
+    let p = problem(&text);
+    assert_eq!(p.algorithm.period, 0.2);
+    let p = problem(common::TWO_PLAYER);
+    assert_eq!(p.algorithm.period, 0.1);
+}

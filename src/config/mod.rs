@@ -407,12 +407,24 @@ fn validate(raw: RawFile) -> Check<Problem> {
     let n = player_count(&raw)?;
     let game = validate_game(&raw.game, n)?;
     let network = validate_graph(&raw.graph, n)?;
-    let algorithm = validate_algorithm(&raw.algorithm, &network, n)?;
+    let mut algorithm = validate_algorithm(&raw.algorithm, &network, n)?;
     let simulation = raw
         .simulation
         .as_ref()
-        .map(|s| validate_simulation(s, &game, &algorithm, n))
+        .map(|s| {
+            let explicit_period = raw.algorithm.periodic.as_ref().and_then(|p| p.period);
+            validate_simulation(s, &game, explicit_period, n)
+        })
         .transpose()?;
+    // the default period of the periodic law is 0.1, or one check when checks are slower
+    let period_given = raw
+        .algorithm
+        .periodic
+        .as_ref()
+        .is_some_and(|p| p.period.is_some());
+    if let (false, Some(s)) = (period_given, simulation.as_ref()) {
+        algorithm.period = algorithm.period.max(s.check_period);
+    }
     Ok(Problem {
         game,
         network,
@@ -800,7 +812,7 @@ fn validate_algorithm(raw: &RawAlgorithm, g: &Digraph, n: usize) -> Check<Algori
 fn validate_simulation(
     raw: &RawSimulation,
     game: &Game,
-    algorithm: &Algorithm,
+    explicit_period: Option<f64>,
     n: usize,
 ) -> Check<Simulation> {
     let x0 = per_player("simulation.x0", &raw.x0, n)?;
@@ -866,12 +878,11 @@ fn validate_simulation(
             format!("check_period {check_period} exceeds horizon {horizon}"),
         ));
     }
-    if algorithm.period < check_period * (1.0 - 1e-9) {
+    if let Some(period) = explicit_period.filter(|&p| p < check_period * (1.0 - 1e-9)) {
         return Err(invalid(
             "algorithm.periodic.period",
             format!(
-                "period {} is shorter than simulation.check_period {check_period}: events are only checked every check_period",
-                algorithm.period
+                "period {period} is shorter than simulation.check_period {check_period}: events are only checked every check_period"
             ),
         ));
     }
