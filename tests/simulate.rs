@@ -575,3 +575,51 @@ fn the_default_period_is_at_least_one_check() {
     let p = problem(common::TWO_PLAYER);
     assert_eq!(p.algorithm.period, 0.1);
 }
+
+#[test]
+fn theorem_1_holds_yet_slow_checks_break_its_envelope() {
+    // witness: the two-player file satisfies the published Theorem 1 (β = 100 > β_min), but
+    // events are checked every 0.01 s; between checks ẏ is held, and for the continuous law the
+    // estimate of j evolves by y⁺ = y − hβ H_j (y − 1x_j), unstable once hβ λ_max(H_j) > 2
+    let p = problem(common::TWO_PLAYER);
+    let (_, theorem) = prerequisites(&p);
+    assert!(theorem.admissible, "{:?}", theorem.conditions);
+    let s = p.simulation.as_ref().unwrap();
+    let h_beta = s.check_period * p.algorithm.beta;
+    let lambda_max = (0..2)
+        .map(|j| {
+            p.network
+                .estimate_block(j)
+                .complex_eigenvalues()
+                .iter()
+                .map(|z| z.norm())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    assert!(h_beta * lambda_max > 2.0, "{h_beta} · {lambda_max}");
+    let (r, _) = simulate(&p, TriggerKind::Continuous, &SimOptions::default());
+    assert!(r.envelope.first_violation.unwrap() <= 0.05);
+    assert!(r.envelope.max_ratio.unwrap() > 1e10);
+    assert_eq!(r.exit_code(), 1);
+    // with checks ten times faster (hβ λ_max < 2) V stays under V(0)e^{−k_v t} for every law
+    let fast = problem(&common::TWO_PLAYER.replace("check_period = 0.01", "check_period = 0.001"));
+    let (x, t) = prerequisites(&fast);
+    let (c, _) = sim::compare(
+        &fast,
+        &[
+            TriggerKind::Stochastic,
+            TriggerKind::Deterministic,
+            TriggerKind::Static,
+            TriggerKind::Dynamic,
+            TriggerKind::Continuous,
+        ],
+        &x,
+        &t,
+        &SimOptions::default(),
+    )
+    .unwrap();
+    for law in &c.laws {
+        assert!(law.envelope.first_violation.is_none(), "{}", law.law);
+        assert!(law.envelope.max_ratio.unwrap() <= 1.0 + 1e-9, "{}", law.law);
+    }
+}
