@@ -149,9 +149,30 @@ pub fn render_simulate(r: &SimReport) -> String {
     out
 }
 
-/// The `compare` report: Table 1 with one block per law.
+/// The `compare` report: Table 1 (metric by law by player), then one block per law.
 pub fn render_compare(c: &CompareReport) -> String {
     let mut out = String::new();
+    if let Some(first) = c.laws.first() {
+        let _ = writeln!(out, "Table 1: means over runs");
+        row(
+            &mut out,
+            "player",
+            first.players.iter().map(|p| p.player.to_string()),
+        );
+        type Metric = fn(&crate::sim::metrics::PlayerStats) -> String;
+        let metrics: [(&str, Metric); 4] = [
+            ("trigger count", |p| format!("{:.1}", p.broadcasts)),
+            ("max interval", |p| fmt_opt(p.interval_max)),
+            ("mean interval", |p| fmt_opt(p.interval_mean)),
+            ("min interval", |p| fmt_opt(p.interval_min)),
+        ];
+        for (name, f) in metrics {
+            let _ = writeln!(out, "  {name}");
+            for r in &c.laws {
+                row(&mut out, &format!("  {}", r.law), r.players.iter().map(f));
+            }
+        }
+    }
     for r in &c.laws {
         let _ = writeln!(out, "\n{} ({} run(s))", r.law, r.runs);
         table(&mut out, r);

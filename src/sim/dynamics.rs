@@ -91,6 +91,8 @@ pub struct RunOutput {
     pub times: Vec<f64>,
     /// ‖x(t_k) − x*‖.
     pub error: Vec<f64>,
+    /// ‖ε_y(t_k)‖ = ‖y(t_k) − 1_N ⊗ x(t_k)‖.
+    pub estimate_error: Vec<f64>,
     /// V(t_k) of (Lyapunov).
     pub lyapunov: Option<Vec<f64>>,
     /// Broadcasts after t = 0 up to and including t_k, all players together.
@@ -257,6 +259,15 @@ impl State {
         w.phi2 * v1 + w.phi1 * v2 + w.zeta * delta_sum
     }
 
+    /// ‖ε_y‖ = ‖y − 1_N ⊗ x‖, the estimation error of the proof of Theorem 1.
+    fn estimate_error(&self) -> f64 {
+        let n = self.n;
+        (0..n * n)
+            .map(|r| (self.y[r] - self.x[r % n]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
     fn error(&self, x_star: &[f64]) -> f64 {
         self.x
             .iter()
@@ -321,6 +332,7 @@ pub fn run(
         events: vec![Vec::new(); n],
         times: vec![0.0],
         error: vec![s.error(&setup.x_star)],
+        estimate_error: vec![s.estimate_error()],
         lyapunov: setup
             .lyapunov
             .as_ref()
@@ -486,6 +498,7 @@ pub fn run(
         s.refresh_affine();
         out.times.push(t);
         out.error.push(s.error(&setup.x_star));
+        out.estimate_error.push(s.estimate_error());
         if let (Some(w), Some(v)) = (setup.lyapunov.as_ref(), out.lyapunov.as_mut()) {
             v.push(s.lyapunov(setup, w, t, &mut scratch));
         }

@@ -75,7 +75,8 @@ pub struct RunFailure {
 /// The convergence verdict, on the worst run's error E(t) = max over runs of ‖x(t) − x*‖.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Verdict {
-    /// `converged`, `oscillating`, `stalled`, `growing`, `still_decaying` or `non_finite`.
+    /// `converged`, `oscillating`, `stalled`, `growing`, `still_decaying`, `estimates_growing`
+    /// (see [`estimates_grow`]) or `non_finite`.
     pub status: &'static str,
     /// Converged needs E(T) ≤ tolerance · E(0) (see [`verdict`]).
     pub tolerance: f64,
@@ -146,6 +147,8 @@ pub struct Series {
     pub gamma: Vec<f64>,
     pub error_mean: Vec<f64>,
     pub error_max: Vec<f64>,
+    /// max over runs of ‖ε_y(t_k)‖.
+    pub estimate_error_max: Vec<f64>,
     /// max over runs of V(t)/(V(0)e^{−k_v t}).
     pub ratio_max: Option<Vec<f64>>,
 }
@@ -439,6 +442,23 @@ pub fn verdict(times: &[f64], worst: &[f64], tolerance: f64, horizon: f64) -> Ve
     v
 }
 
+/// The estimation error ‖ε_y‖ (worst run) grows: its max over [3T/4, T] is more than 10 times
+/// its max over [T/4, T/2] and more than 10 times its value at t = 0. Then x is only held by the
+/// box while the estimates diverge, whatever ‖x − x*‖ looks like.
+pub fn estimates_grow(times: &[f64], worst: &[f64], horizon: f64) -> bool {
+    let window = |lo: f64, hi: f64| -> f64 {
+        times
+            .iter()
+            .zip(worst)
+            .filter(|(t, _)| **t >= lo * horizon - 1e-12 && **t <= hi * horizon + 1e-12)
+            .map(|(_, e)| *e)
+            .fold(0.0, f64::max)
+    };
+    let start = worst.first().copied().unwrap_or(0.0);
+    let tail = window(0.75, 1.0);
+    tail > 10.0 * window(0.25, 0.5) && tail > 10.0 * start
+}
+
 /// The report of one law from its runs.
 pub fn summarise(
     problem: &Problem,
@@ -483,6 +503,12 @@ pub fn summarise(
         })
     });
     let mut verdict = verdict(&times, &error_max, options.tolerance, horizon);
+    let estimates: Vec<Vec<f64>> = outputs.iter().map(|o| o.estimate_error.clone()).collect();
+    let estimate_max = max_series(&estimates, len);
+    if verdict.status != "converged" && estimates_grow(&times, &estimate_max, horizon) {
+        verdict.status = "estimates_growing";
+        verdict.oscillation = None;
+    }
     if failure.is_some() {
         verdict.status = "non_finite";
         verdict.oscillation = None;
@@ -573,6 +599,7 @@ pub fn summarise(
             gamma: gamma_mean,
             error_mean,
             error_max,
+            estimate_error_max: estimate_max,
             ratio_max,
         },
     }

@@ -66,18 +66,21 @@ fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |x| format!("{x:e}"))
 }
 
-/// t, Γ(t) (mean), ‖x − x*‖ (mean, worst run), V/(V(0)e^{−k_v t}) (worst run).
+/// t, Γ(t) (mean), ‖x − x*‖ (mean, worst run), ‖ε_y‖ (worst run), V/(V(0)e^{−k_v t})
+/// (worst run).
 pub fn series_csv(r: &SimReport) -> String {
-    let mut s = String::from("t,gamma_mean,error_mean,error_max,envelope_ratio_max\n");
+    let mut s =
+        String::from("t,gamma_mean,error_mean,error_max,estimate_error_max,envelope_ratio_max\n");
     for k in 0..r.series.times.len() {
         let ratio = r.series.ratio_max.as_ref().and_then(|v| v.get(k).copied());
         let _ = writeln!(
             s,
-            "{:e},{:e},{:e},{:e},{}",
+            "{:e},{:e},{:e},{:e},{:e},{}",
             r.series.times[k],
             r.series.gamma[k],
             r.series.error_mean[k],
             r.series.error_max[k],
+            r.series.estimate_error_max[k],
             opt(ratio)
         );
     }
