@@ -222,6 +222,9 @@ fn mean_std(values: &[f64]) -> Option<(f64, f64)> {
     if values.is_empty() {
         return None;
     }
+    if values.iter().all(|&v| v == values[0]) {
+        return Some((values[0], 0.0));
+    }
     let n = values.len() as f64;
     let mean = values.iter().sum::<f64>() / n;
     let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
