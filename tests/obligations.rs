@@ -796,3 +796,83 @@ proptest! {
         prop_assert!(leq(f.v2_dot, corrected, p.beta * f.eps_y.norm_squared()), "corrected: {} > {}", f.v2_dot, corrected);
     }
 }
+
+/// One simulated run of the stochastic law on a random instance at corrected-admissible
+/// parameters (δ_i(0) = 1, the trigger checked at every step).
+fn simulated_run(
+    inst: &Instance,
+    p: &Params,
+    sd: &StateDraw,
+    seed: u64,
+) -> (
+    nse_check::sim::RunOutput,
+    nse_check::theorem::TheoremReport,
+    f64,
+) {
+    let n = inst.n();
+    let s = sd.build(inst, p);
+    let y0: Vec<f64> = s.y.iter().cloned().collect();
+    // the theorem assumes continuous monitoring: the check period (= step) must resolve the
+    // fastest mode of (c_y_dyn_et), β‖H‖, and of (c_x_dyn_et); 3000 checks
+    let fastest = p.beta * inst.norm_h() + 1.0 + p.alpha * inst.lipschitz_max;
+    let step = (0.02 / fastest).min(1e-3);
+    let text = game_file(inst, p, s.x.as_slice(), &y0, 3000.0 * step, step, seed);
+    let problem = nse_check::config::Problem::from_toml_str(&text).expect("a valid game file");
+    assert_eq!(problem.players(), n);
+    let report = cr::corrected(&inst.inputs(p));
+    let options = nse_check::sim::SimOptions {
+        runs: Some(1),
+        ..Default::default()
+    };
+    let (_, mut runs) = nse_check::sim::simulate(
+        &problem,
+        Some(nse_check::config::TriggerKind::Stochastic),
+        &inst.game.x_star,
+        &report,
+        &options,
+    )
+    .expect("simulation");
+    (runs.remove(0), report, step)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: config().cases, ..ProptestConfig::default() })]
+
+    /// O19s: along simulated trajectories (issue #4's simulator, stochastic law, trigger checked
+    /// at every step h = min(10⁻³, 0.02/(β‖H‖ + 1 + αl̄)), 3000 steps), V(t_k) ≤ V(0)e^{−k_v t_k}
+    /// with the corrected k_v, up to a relative discretisation tolerance of 1e-6 (between two
+    /// checks the event errors can exceed the no-trigger bound by one step's growth).
+    #[test]
+    fn o19s_simulated_lyapunov_within_the_corrected_envelope(inst in arb_instance_on(2..=4), pd in arb_params(), sd in arb_state(), seed in 0u64..1000) {
+        let p = pd.corrected(&inst);
+        let (run, report, _) = simulated_run(&inst, &p, &sd, seed);
+        prop_assert!(run.failure.is_none(), "{:?}", run.failure);
+        let k_v = report.k_v.unwrap();
+        let v = run.lyapunov.as_ref().expect("V recorded");
+        let v0 = v[0];
+        for (t, vt) in run.times.iter().zip(v) {
+            let envelope = v0 * (-k_v * t).exp();
+            prop_assert!(*vt <= envelope * (1.0 + 1e-6), "t = {}: V = {} > V(0)e^(-k_v t) = {}", t, vt, envelope);
+        }
+    }
+
+    /// O23s: recorded inter-event times never fall below the corrected Theorem 2 bound
+    /// √(δ_i(0) ln κ/(2c_i)) e^{−η t_{k+1}/2}/Z0, with Z0 the largest |ẋ_i|, ‖ẏ_i‖ the
+    /// simulator observed (at step starts and after events) and a relative tolerance of 1% for
+    /// that sampled Z0.
+    #[test]
+    fn o23s_simulated_inter_event_times_respect_the_corrected_zeno_bound(inst in arb_instance_on(2..=4), pd in arb_params(), sd in arb_state(), seed in 0u64..1000) {
+        let p = pd.corrected(&inst);
+        let (run, _, _) = simulated_run(&inst, &p, &sd, seed);
+        prop_assert!(run.failure.is_none(), "{:?}", run.failure);
+        let z0 = run.max_derivative;
+        for (i, events) in run.events.iter().enumerate() {
+            let mut last = 0.0;
+            for &t in events {
+                let bound = cr::inter_event_lower_bound(1.0, p.c[i], p.kappa, p.eta, z0, t);
+                prop_assert!(t - last >= bound * (1.0 - 1e-2), "player {}: {} − {} < {}", i + 1, t, last, bound);
+                last = t;
+            }
+        }
+    }
+}

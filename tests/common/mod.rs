@@ -176,7 +176,14 @@ fn weight() -> impl Strategy<Value = f64> {
 /// A strongly connected digraph on N = 2..=8 players: a directed Hamiltonian cycle through a
 /// random permutation (random weights) plus random extra edges.
 pub fn arb_strongly_connected_digraph() -> impl Strategy<Value = Digraph> {
-    (2usize..=8)
+    arb_strongly_connected_digraph_on(2..=8)
+}
+
+/// [`arb_strongly_connected_digraph`] with N drawn from `players`.
+pub fn arb_strongly_connected_digraph_on(
+    players: std::ops::RangeInclusive<usize>,
+) -> impl Strategy<Value = Digraph> {
+    players
         .prop_flat_map(|n| {
             (
                 Just((0..n).collect::<Vec<usize>>()).prop_shuffle(),
@@ -460,7 +467,14 @@ impl Instance {
 
 /// A random instance: strongly connected digraph, LQ game, Lyapunov pair.
 pub fn arb_instance() -> impl Strategy<Value = Instance> {
-    arb_strongly_connected_digraph()
+    arb_instance_on(2..=8)
+}
+
+/// [`arb_instance`] with N drawn from `players`.
+pub fn arb_instance_on(
+    players: std::ops::RangeInclusive<usize>,
+) -> impl Strategy<Value = Instance> {
+    arb_strongly_connected_digraph_on(players)
         .prop_flat_map(|g| {
             let n = g.players();
             (Just(g), arb_lq_game(n))
@@ -780,4 +794,76 @@ pub fn flow(inst: &Instance, params: &Params, s: &State) -> Flow {
 /// `lhs ≤ rhs` up to rounding: a relative tolerance on the size of the terms involved.
 pub fn leq(lhs: f64, rhs: f64, scale: f64) -> bool {
     lhs <= rhs + 1e-9 * (scale.abs() + lhs.abs() + rhs.abs() + 1e-300)
+}
+
+/// A `game.toml` for the instance at the given parameters, with a `[simulation]` table: one run
+/// of the stochastic law (ET_law), x(0) = `x0`, y(0) = `y0` (row i = player i's estimates), and
+/// the step equal to the check period (the trigger is evaluated at every step).
+pub fn game_file(
+    inst: &Instance,
+    p: &Params,
+    x0: &[f64],
+    y0: &[f64],
+    horizon: f64,
+    step: f64,
+    seed: u64,
+) -> String {
+    let n = inst.n();
+    let list = |v: &[f64]| {
+        let items: Vec<String> = v.iter().map(|x| format!("{x:e}")).collect();
+        format!("[{}]", items.join(", "))
+    };
+    let rows = |m: &DMatrix<f64>| {
+        let r: Vec<String> = (0..m.nrows())
+            .map(|i| list(&m.row(i).iter().cloned().collect::<Vec<_>>()))
+            .collect();
+        format!("[{}]", r.join(", "))
+    };
+    let g = &inst.game;
+    let y_rows: Vec<String> = (0..n).map(|i| list(&y0[i * n..(i + 1) * n])).collect();
+    format!(
+        r#"
+[game]
+lower = {lower}
+upper = {upper}
+[game.cost]
+model = "linear_quadratic"
+matrix = {matrix}
+offset = {offset}
+[graph]
+adjacency = {adjacency}
+[algorithm]
+alpha = {alpha:e}
+beta = {beta:e}
+sigma = {sigma}
+eta = {eta:e}
+kappa = {kappa:e}
+c = {c}
+a = {a:e}
+delta0 = 1.0
+[simulation]
+x0 = {x0}
+y0 = [{y0}]
+horizon = {horizon:e}
+step = {step:e}
+check_period = {step:e}
+runs = 1
+seed = {seed}
+trigger = "stochastic"
+"#,
+        lower = list(g.lower.as_slice()),
+        upper = list(g.upper.as_slice()),
+        matrix = rows(&g.m),
+        offset = list(g.b.as_slice()),
+        adjacency = rows(inst.graph.adjacency()),
+        alpha = p.alpha,
+        beta = p.beta,
+        sigma = list(&p.sigma),
+        eta = p.eta,
+        kappa = p.kappa,
+        c = list(&p.c),
+        a = p.a,
+        x0 = list(x0),
+        y0 = y_rows.join(", "),
+    )
 }
