@@ -819,7 +819,8 @@ fn simulated_run(
     let text = game_file(inst, p, s.x.as_slice(), &y0, 3000.0 * step, step, seed);
     let problem = nse_check::config::Problem::from_toml_str(&text).expect("a valid game file");
     assert_eq!(problem.players(), n);
-    let report = cr::corrected(&inst.inputs(p));
+    let theorems = nse_check::theorem::Theorems::at(&inst.inputs(p));
+    let report = theorems.corrected.clone();
     let options = nse_check::sim::SimOptions {
         runs: Some(1),
         ..Default::default()
@@ -828,7 +829,7 @@ fn simulated_run(
         &problem,
         Some(nse_check::config::TriggerKind::Stochastic),
         &inst.game.x_star,
-        &report,
+        &theorems,
         &options,
     )
     .expect("simulation");

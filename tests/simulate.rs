@@ -11,7 +11,7 @@ use nse_check::report::to_json;
 use nse_check::sim::{
     self, dynamics, metrics, trigger, OwnEstimate, RunOutput, SimOptions, SimReport,
 };
-use nse_check::theorem::TheoremReport;
+use nse_check::theorem::Theorems;
 
 const EXAMPLE: &str = include_str!("../examples/spectrum_access.toml");
 const OSCILLATION: &str = include_str!("data/oscillation.toml");
@@ -20,7 +20,7 @@ fn problem(text: &str) -> Problem {
     Problem::from_toml_str(text).unwrap()
 }
 
-fn prerequisites(p: &Problem) -> (DVector<f64>, TheoremReport) {
+fn prerequisites(p: &Problem) -> (DVector<f64>, Theorems) {
     sim::prerequisites(p).unwrap()
 }
 
@@ -578,12 +578,14 @@ fn the_default_period_is_at_least_one_check() {
 
 #[test]
 fn theorem_1_holds_yet_slow_checks_break_its_envelope() {
-    // witness: the two-player file satisfies the published Theorem 1 (β = 100 > β_min), but
+    // witness: the two-player file satisfies Theorem 1, published and corrected (β = 100), but
     // events are checked every 0.01 s; between checks ẏ is held, and for the continuous law the
     // estimate of j evolves by y⁺ = y − hβ H_j (y − 1x_j), unstable once hβ λ_max(H_j) > 2
     let p = problem(common::TWO_PLAYER);
     let (_, theorem) = prerequisites(&p);
-    assert!(theorem.admissible, "{:?}", theorem.conditions);
+    for t in [&theorem.corrected, &theorem.published] {
+        assert!(t.admissible, "{}: {:?}", t.variant, t.conditions);
+    }
     let s = p.simulation.as_ref().unwrap();
     let h_beta = s.check_period * p.algorithm.beta;
     let lambda_max = (0..2)
@@ -598,7 +600,11 @@ fn theorem_1_holds_yet_slow_checks_break_its_envelope() {
         .fold(0.0, f64::max);
     assert!(h_beta * lambda_max > 2.0, "{h_beta} · {lambda_max}");
     let (r, _) = simulate(&p, TriggerKind::Continuous, &SimOptions::default());
-    assert!(r.envelope.first_violation.unwrap() <= 0.05);
+    // the corrected envelope (the one checked) is broken within the first ten checks of a 5 s
+    // horizon (at 0.07 s: its ζΣδ term, which carries β, dominates V(0) at first)
+    assert!(r.envelope.first_violation.unwrap() <= 10.0 * s.check_period);
+    assert_eq!(r.envelope.source, "corrected");
+    assert!(r.envelope.published_k_v.is_some());
     assert!(r.envelope.max_ratio.unwrap() > 1e10);
     assert_eq!(r.exit_code(), 1);
     // with checks ten times faster (hβ λ_max < 2) V stays under V(0)e^{−k_v t} for every law

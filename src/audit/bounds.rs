@@ -143,24 +143,7 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
     let (lyapunov, p_blocks) =
         selected.ok_or_else(|| Error::Computation("no Lyapunov pair was computed".into()))?;
     let game = game_constants(&problem.game);
-    let alg = &problem.algorithm;
-    let parameters = TheoremInputs {
-        players: problem.players(),
-        mu: game.mu,
-        lipschitz_max: game.lipschitz_max,
-        lambda: lyapunov.lambda_min_q,
-        norm_p: lyapunov.norm_p,
-        lambda_max_p: lyapunov.lambda_max_p,
-        norm_ph: lyapunov.norm_ph,
-        laplacian_norm: graph.laplacian_norm,
-        alpha: alg.alpha,
-        beta: alg.beta,
-        sigma: alg.sigma.clone(),
-        eta: alg.eta,
-        kappa: alg.kappa,
-        a: alg.a,
-        c_min: alg.c.iter().cloned().fold(f64::INFINITY, f64::min),
-    };
+    let parameters = TheoremInputs::assemble(problem, &lyapunov, &game, graph.laplacian_norm);
     let published = published(&parameters);
     let corrected = corrected(&parameters);
     let mut verdict_reasons: Vec<String> = corrected

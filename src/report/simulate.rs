@@ -106,6 +106,11 @@ fn summary(out: &mut String, r: &SimReport) {
             );
         }
     }
+    let _ = writeln!(
+        out,
+        "    published Theorem 1's k_v, for comparison: {}",
+        fmt_opt(e.published_k_v)
+    );
     if let Some(reason) = e.reason.as_deref().filter(|_| e.k_v.is_some()) {
         let _ = writeln!(out, "    {reason}");
     }

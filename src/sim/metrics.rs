@@ -6,7 +6,7 @@
 use super::dynamics::RunOutput;
 use super::{RunSetup, SimOptions};
 use crate::config::{Problem, TriggerKind};
-use crate::theorem::TheoremReport;
+use crate::theorem::{TheoremReport, Theorems};
 use serde::Serialize;
 
 /// Standard deviation over runs of each per-player number (population form; 0 for one run).
@@ -39,6 +39,8 @@ pub struct Envelope {
     /// The theorem variant k_v comes from (`published`, `corrected`).
     pub source: &'static str,
     pub k_v: Option<f64>,
+    /// k_v of Theorem 1 as published, reported beside the one checked (`null` when it has none).
+    pub published_k_v: Option<f64>,
     /// max over runs and checks of V(t)/(V(0) e^{−k_v t}).
     pub max_ratio: Option<f64>,
     /// The earliest time, over runs, at which the ratio exceeds 1 (with a relative slack of 10⁻⁹
@@ -468,7 +470,7 @@ pub fn summarise(
     setup: &RunSetup,
     kind: TriggerKind,
     outputs: &[RunOutput],
-    theorem: &TheoremReport,
+    theorems: &Theorems,
     options: &SimOptions,
 ) -> SimReport {
     let n = problem.players();
@@ -520,7 +522,8 @@ pub fn summarise(
     let converged = verdict.status == "converged";
 
     // envelope
-    let (envelope, ratio_max) = envelope(theorem, outputs, &times);
+    let (mut envelope, ratio_max) = envelope(&theorems.corrected, outputs, &times);
+    envelope.published_k_v = theorems.published.k_v;
 
     // Zeno
     let mut shortest: Option<(f64, usize, f64)> = None;
@@ -616,6 +619,7 @@ fn envelope(
     let mut env = Envelope {
         source: theorem.variant,
         k_v: theorem.k_v,
+        published_k_v: None,
         max_ratio: None,
         first_violation: None,
         runs_violating: None,

@@ -18,7 +18,7 @@ pub use metrics::{CompareReport, SimReport};
 use crate::config::{Problem, TriggerKind};
 use crate::lyapunov::solve_lyapunov;
 use crate::network::Digraph;
-use crate::theorem::TheoremReport;
+use crate::theorem::Theorems;
 use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -88,9 +88,11 @@ pub fn grid(horizon: f64, step: f64, check_period: f64) -> (usize, usize) {
 pub fn setup<'a>(
     problem: &'a Problem,
     x_star: &DVector<f64>,
-    theorem: &TheoremReport,
+    theorems: &Theorems,
     own_estimate: OwnEstimate,
 ) -> Result<RunSetup<'a>, SimError> {
+    // V(t) of (Lyapunov) with the corrected theorem's weights (ζ carries β there)
+    let theorem = &theorems.corrected;
     let sim = problem.simulation.as_ref().ok_or(SimError::NoSimulation)?;
     let n = problem.players();
     if x_star.len() != n {
@@ -188,13 +190,13 @@ pub fn simulate(
     problem: &Problem,
     law: Option<TriggerKind>,
     x_star: &DVector<f64>,
-    theorem: &TheoremReport,
+    theorems: &Theorems,
     options: &SimOptions,
 ) -> Result<(SimReport, Vec<RunOutput>), SimError> {
     check_options(options)?;
     let sim = problem.simulation.as_ref().ok_or(SimError::NoSimulation)?;
     let kind = law.unwrap_or(sim.trigger);
-    let setup = setup(problem, x_star, theorem, options.own_estimate)?;
+    let setup = setup(problem, x_star, theorems, options.own_estimate)?;
     let runs = options.runs.unwrap_or(sim.runs);
     let outputs = monte_carlo(
         problem,
@@ -205,7 +207,7 @@ pub fn simulate(
         options.progress,
         options.record_trajectory,
     );
-    let report = metrics::summarise(problem, &setup, kind, &outputs, theorem, options);
+    let report = metrics::summarise(problem, &setup, kind, &outputs, theorems, options);
     Ok((report, outputs))
 }
 
@@ -214,12 +216,12 @@ pub fn compare(
     problem: &Problem,
     laws: &[TriggerKind],
     x_star: &DVector<f64>,
-    theorem: &TheoremReport,
+    theorems: &Theorems,
     options: &SimOptions,
 ) -> Result<(CompareReport, Vec<Vec<RunOutput>>), SimError> {
     check_options(options)?;
     let sim = problem.simulation.as_ref().ok_or(SimError::NoSimulation)?;
-    let setup = setup(problem, x_star, theorem, options.own_estimate)?;
+    let setup = setup(problem, x_star, theorems, options.own_estimate)?;
     let runs = options.runs.unwrap_or(sim.runs);
     let mut reports = Vec::new();
     let mut all = Vec::new();
@@ -234,49 +236,33 @@ pub fn compare(
             options.record_trajectory,
         );
         reports.push(metrics::summarise(
-            problem, &setup, kind, &outputs, theorem, options,
+            problem, &setup, kind, &outputs, theorems, options,
         ));
         all.push(outputs);
     }
     Ok((metrics::compare_report(problem, reports), all))
 }
 
-/// Theorem 1 as published at the problem's parameters, with the inputs built the way
-/// `nse-check bounds` builds them (the `lyap` P). The simulator takes the theorem as an
-/// argument, so a corrected variant can replace this one.
-pub fn published_theorem(problem: &Problem) -> Result<TheoremReport, crate::Error> {
+/// Theorem 1, corrected and published, at the problem's parameters, with the inputs built the
+/// way `nse-check bounds` builds them (the `lyap` P). The envelope is checked against the
+/// corrected k_v; the published one is reported beside it.
+pub fn theorems(problem: &Problem) -> Result<Theorems, crate::Error> {
     use crate::game::game_constants;
     use crate::lyapunov::{lemma1, PStrategy};
-    use crate::theorem::{published::published, TheoremInputs};
+    use crate::theorem::TheoremInputs;
     let lyapunov = lemma1(&problem.network, PStrategy::Lyap)?;
     let game = game_constants(&problem.game);
-    let alg = &problem.algorithm;
-    let inputs = TheoremInputs {
-        players: problem.players(),
-        mu: game.mu,
-        lipschitz_max: game.lipschitz_max,
-        lambda: lyapunov.lambda_min_q,
-        norm_p: lyapunov.norm_p,
-        lambda_max_p: lyapunov.lambda_max_p,
-        norm_ph: lyapunov.norm_ph,
-        laplacian_norm: problem.network.laplacian_norm(),
-        alpha: alg.alpha,
-        beta: alg.beta,
-        sigma: alg.sigma.clone(),
-        eta: alg.eta,
-        kappa: alg.kappa,
-        a: alg.a,
-        c_min: alg.c.iter().cloned().fold(f64::INFINITY, f64::min),
-    };
-    Ok(published(&inputs))
+    let inputs =
+        TheoremInputs::assemble(problem, &lyapunov, &game, problem.network.laplacian_norm());
+    Ok(Theorems::at(&inputs))
 }
 
 /// What the simulator needs besides the problem: x* from [`crate::equilibrium::solve`] and the
-/// published Theorem 1 (the k_v source; pass another [`TheoremReport`] to [`simulate`] to swap it).
-pub fn prerequisites(problem: &Problem) -> Result<(DVector<f64>, TheoremReport), crate::Error> {
+/// Theorem 1 both ways ([`theorems`]).
+pub fn prerequisites(problem: &Problem) -> Result<(DVector<f64>, Theorems), crate::Error> {
     if problem.simulation.is_none() {
         return Err(SimError::NoSimulation.into());
     }
     let e = crate::equilibrium::solve(&problem.game)?;
-    Ok((DVector::from_vec(e.x), published_theorem(problem)?))
+    Ok((DVector::from_vec(e.x), theorems(problem)?))
 }

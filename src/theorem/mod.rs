@@ -40,6 +40,33 @@ pub struct TheoremInputs {
 }
 
 impl TheoremInputs {
+    /// The inputs at the problem's parameters, from Lemma 1's pair and the game constants.
+    pub fn assemble(
+        problem: &crate::config::Problem,
+        lyapunov: &crate::lyapunov::LyapunovSummary,
+        game: &crate::game::GameConstants,
+        laplacian_norm: f64,
+    ) -> Self {
+        let alg = &problem.algorithm;
+        TheoremInputs {
+            players: problem.players(),
+            mu: game.mu,
+            lipschitz_max: game.lipschitz_max,
+            lambda: lyapunov.lambda_min_q,
+            norm_p: lyapunov.norm_p,
+            lambda_max_p: lyapunov.lambda_max_p,
+            norm_ph: lyapunov.norm_ph,
+            laplacian_norm,
+            alpha: alg.alpha,
+            beta: alg.beta,
+            sigma: alg.sigma.clone(),
+            eta: alg.eta,
+            kappa: alg.kappa,
+            a: alg.a,
+            c_min: alg.c.iter().cloned().fold(f64::INFINITY, f64::min),
+        }
+    }
+
     /// σ = max_i σ_i.
     pub fn sigma_max(&self) -> f64 {
         self.sigma.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
@@ -100,6 +127,23 @@ pub struct TheoremReport {
     /// omitted from JSON, for the published variant).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
+}
+
+/// Theorem 1 both ways at the same inputs: the corrected theorem is the one checked (verdicts,
+/// envelopes), the published one is reported beside it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Theorems {
+    pub corrected: TheoremReport,
+    pub published: TheoremReport,
+}
+
+impl Theorems {
+    pub fn at(inputs: &TheoremInputs) -> Self {
+        Theorems {
+            corrected: corrected::corrected(inputs),
+            published: published::published(inputs),
+        }
+    }
 }
 
 /// `Some(v)` when v is finite.
