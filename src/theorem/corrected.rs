@@ -20,7 +20,10 @@
 //! σ ≤ (N−1)/(2N‖L‖²) used in (V2_12) because λ ≤ 2‖PH‖.
 
 use super::published::{omega1, phi1, phi2, theta_star, Constants};
-use super::{finite, lower_condition, upper_condition, Condition, TheoremInputs, TheoremReport};
+use super::{
+    alpha_max_at, alpha_supremum, finite, lower_condition, upper_condition, Condition,
+    TheoremInputs, TheoremReport,
+};
 use std::collections::BTreeMap;
 
 /// The constants of the corrected (eq: V_2_dot).
@@ -177,29 +180,10 @@ pub fn corrected(inp: &TheoremInputs) -> TheoremReport {
     } else {
         finite(beta_lower_bound(&c, mu, lambda))
     };
-    let alpha_max = match beta_min {
-        Some(bm) if beta > bm => finite(alpha_upper_bound(&c, mu, lambda, beta)),
-        Some(bm) => {
-            reasons.insert(
-                "alpha_max".into(),
-                format!("β = {beta} ≤ β_min = {bm:.6e}: the α bound admits no α > 0"),
-            );
-            None
-        }
-        None => {
-            reasons.insert("alpha_max".into(), "β_min does not exist".into());
-            None
-        }
-    };
-    let alpha_sup = if mu > 0.0 && c.c1 > 0.0 {
-        finite(2.0 * mu / (c.c1 * c.c1))
-    } else {
-        reasons.insert(
-            "alpha_sup".into(),
-            "needs μ > 0 and l̄ > 0 (the bound is 2μ/C1²)".into(),
-        );
-        None
-    };
+    let alpha_max = alpha_max_at(beta, beta_min, "the α bound", &mut reasons, || {
+        alpha_upper_bound(&c, mu, lambda, beta)
+    });
+    let alpha_sup = alpha_supremum(mu, c.c1, &mut reasons);
     let pc = c.as_published();
     let o1 = omega1(&pc, mu, alpha);
     let o2 = omega2(&c, lambda, alpha, beta);

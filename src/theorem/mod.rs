@@ -146,6 +146,47 @@ impl Theorems {
     }
 }
 
+/// The α bound at the configured β, which exists only when β > β_min (else the reason).
+pub(crate) fn alpha_max_at(
+    beta: f64,
+    beta_min: Option<f64>,
+    label: &str,
+    reasons: &mut BTreeMap<String, String>,
+    bound: impl FnOnce() -> f64,
+) -> Option<f64> {
+    match beta_min {
+        Some(bm) if beta > bm => finite(bound()),
+        Some(bm) => {
+            reasons.insert(
+                "alpha_max".into(),
+                format!("β = {beta} ≤ β_min = {bm:.6e}: {label} admits no α > 0"),
+            );
+            None
+        }
+        None => {
+            reasons.insert("alpha_max".into(), "β_min does not exist".into());
+            None
+        }
+    }
+}
+
+/// sup over β of the α bound, 2μ/C1² (ω1 > 0 needs α < 2μ/C1²; both variants share ω1).
+pub(crate) fn alpha_supremum(
+    mu: f64,
+    c1: f64,
+    reasons: &mut BTreeMap<String, String>,
+) -> Option<f64> {
+    if mu > 0.0 && c1 > 0.0 {
+        finite(2.0 * mu / (c1 * c1))
+    } else {
+        reasons.insert(
+            "alpha_sup".into(),
+            "needs μ > 0 and l̄ > 0 (the bound is 2μ/C1²)".into(),
+        );
+        None
+    }
+}
+
 /// `Some(v)` when v is finite.
 pub(crate) fn finite(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)

@@ -6,7 +6,10 @@
 //! These are the constants of the published proof, which `proofs/ERRATA.md` shows to be
 //! unsound for large β; nse-check reports them labelled as such.
 
-use super::{finite, lower_condition, upper_condition, Condition, TheoremInputs, TheoremReport};
+use super::{
+    alpha_max_at, alpha_supremum, finite, lower_condition, upper_condition, Condition,
+    TheoremInputs, TheoremReport,
+};
 use std::collections::BTreeMap;
 
 /// The constants C1…C5 of Theorem 1 and (Lyapunov).
@@ -106,29 +109,10 @@ pub fn published(inp: &TheoremInputs) -> TheoremReport {
     } else {
         None
     };
-    let alpha_max = match beta_min {
-        Some(bm) if beta > bm => finite(alpha_upper_bound(&c, mu, lambda, beta)),
-        Some(bm) => {
-            reasons.insert(
-                "alpha_max".into(),
-                format!("β = {beta} ≤ β_min = {bm:.6e}: (alpha_b) admits no α > 0"),
-            );
-            None
-        }
-        None => {
-            reasons.insert("alpha_max".into(), "β_min does not exist".into());
-            None
-        }
-    };
-    let alpha_sup = if mu > 0.0 && c.c1 > 0.0 {
-        finite(2.0 * mu / (c.c1 * c.c1))
-    } else {
-        reasons.insert(
-            "alpha_sup".into(),
-            "needs μ > 0 and l̄ > 0 (the bound is 2μ/C1²)".into(),
-        );
-        None
-    };
+    let alpha_max = alpha_max_at(beta, beta_min, "(alpha_b)", &mut reasons, || {
+        alpha_upper_bound(&c, mu, lambda, beta)
+    });
+    let alpha_sup = alpha_supremum(mu, c.c1, &mut reasons);
     let sigma_max = finite(sigma_upper_bound(inp.players, inp.laplacian_norm));
     let o1 = omega1(&c, mu, alpha);
     let o2 = omega2(&c, lambda, alpha, beta);
