@@ -8,6 +8,7 @@
 #![allow(clippy::needless_range_loop)] // numerical code indexes vectors and matrices by the paper's subscripts
 
 pub mod audit;
+pub mod certify;
 pub mod config;
 pub mod equilibrium;
 pub mod game;
@@ -27,6 +28,10 @@ pub enum Error {
     Lyapunov(#[from] lyapunov::LyapunovError),
     #[error("computation failed: {0}")]
     Computation(String),
+    /// A request this build or this input cannot serve (e.g. `certify` without the `sdp`
+    /// feature, or on a game that is not linear-quadratic).
+    #[error("{0}")]
+    Unsupported(String),
     #[error("cannot write {path}: {message}")]
     Output { path: String, message: String },
 }

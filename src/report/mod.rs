@@ -1,8 +1,10 @@
 //! Rendering of reports: readable text tables; JSON is the serde form of the same types.
 
 mod bounds;
+mod certify;
 
 pub use bounds::render_bounds;
+pub use certify::render_certify;
 
 use serde::Serialize;
 

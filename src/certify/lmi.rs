@@ -1,0 +1,397 @@
+//! The certificate LMI of `proofs/certify.md`, written once and evaluated two ways: as the
+//! columns of a Clarabel SDP (a [`Sink`] that records coefficients per variable) and as a
+//! floating-point matrix with a rigorous bound on its rounding error ([`super::verify`]).
+//!
+//! Coordinates (the paper's (c_x_dyn_et)–(c_y_dyn_et) shifted to the equilibrium):
+//! z = (ε_x, ỹ) with ε_x = x − x*, ỹ_ij = y_ij − x*_j, ordered by the *estimated* player j
+//! (`N + j N + i`) so that H = L ⊗ I_N + B_0 is block diagonal with blocks H_j;
+//! w = P_𝒳(u) − P_𝒳(u*) with u = x − α ∂f/∂x(y); e = (e_x, e_y) the event errors (e_x), (e_y).
+//!
+//!   ε̇_x = −ε_x + w,   ỹ̇_·j = β a_·j (ε_x,j + e_x,j) − β H_j (ỹ_·j + e_y,·j),
+//!   v = u − u* = ε_x − α D ỹ,  (D ỹ)_i = Σ_j M_ij ỹ_ij.
+//!
+//! Φ_γ is the symmetric matrix of the quadratic form in ξ = (z, w, e)
+//!
+//!   ξᵀΦ_γξ = 2 zᵀW(ż) + 2γ zᵀWz + 2 Σ_i λ_i w_i (v_i − w_i)
+//!            + Σ_i τ_i (σ_i ‖Σ_j a_ij Δ_ij‖² − e_x,i² − ‖e_y,i‖²),
+//!
+//! the last line (no_trigger_con) only in event mode.
+
+use crate::network::Digraph;
+use nalgebra::{DMatrix, DVector};
+
+/// Which entries of W are free. `Star` (the default) couples ε_x with every block ỹ_·j and
+/// each block with itself, never two blocks with each other: the LMI then has a chordal
+/// sparsity pattern (cliques {ε_x, w, ỹ_·j, e_·j, e_x,j}) that Clarabel decomposes.
+/// `Full` is a dense W, affordable for N ≤ 4.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum WStructure {
+    Star,
+    Full,
+}
+
+impl WStructure {
+    pub fn name(self) -> &'static str {
+        match self {
+            WStructure::Star => "star",
+            WStructure::Full => "full",
+        }
+    }
+}
+
+/// The data of an LQ game on a digraph that the LMI needs, in binary64 as stored.
+#[derive(Debug, Clone)]
+pub struct LqSystem {
+    /// N.
+    pub n: usize,
+    /// M of F(x) = M x + b.
+    pub m: DMatrix<f64>,
+    /// a_ij.
+    pub adjacency: DMatrix<f64>,
+    /// L = D − A.
+    pub laplacian: DMatrix<f64>,
+    /// H_j = L + diag(a_·j), j = 0..N.
+    pub h_blocks: Vec<DMatrix<f64>>,
+    pub alpha: f64,
+    pub beta: f64,
+}
+
+impl LqSystem {
+    pub fn new(m: DMatrix<f64>, network: &Digraph, alpha: f64, beta: f64) -> Self {
+        let n = network.players();
+        Self {
+            n,
+            m,
+            adjacency: network.adjacency().clone(),
+            laplacian: network.laplacian(),
+            h_blocks: (0..n).map(|j| network.estimate_block(j)).collect(),
+            alpha,
+            beta,
+        }
+    }
+
+    /// dim z = N + N².
+    pub fn nz(&self) -> usize {
+        self.n + self.n * self.n
+    }
+}
+
+/// Index layout of ξ = (z, w, e_x, e_y).
+#[derive(Debug, Clone, Copy)]
+pub struct Layout {
+    pub n: usize,
+    pub event: bool,
+}
+
+impl Layout {
+    pub fn nz(&self) -> usize {
+        self.n + self.n * self.n
+    }
+    /// dim ξ.
+    pub fn dim(&self) -> usize {
+        let base = self.nz() + self.n;
+        if self.event {
+            base + self.nz()
+        } else {
+            base
+        }
+    }
+    /// ε_x,i.
+    pub fn x(&self, i: usize) -> usize {
+        i
+    }
+    /// ỹ_ij (player i's estimate of player j).
+    pub fn y(&self, i: usize, j: usize) -> usize {
+        self.n + j * self.n + i
+    }
+    /// w_i.
+    pub fn w(&self, i: usize) -> usize {
+        self.nz() + i
+    }
+    /// e_x,i.
+    pub fn ex(&self, i: usize) -> usize {
+        self.nz() + self.n + i
+    }
+    /// e_y,ij.
+    pub fn ey(&self, i: usize, j: usize) -> usize {
+        self.nz() + 2 * self.n + j * self.n + i
+    }
+    /// Block of a z index: `None` for ε_x, `Some(j)` for ỹ_·j.
+    pub fn z_block(&self, p: usize) -> Option<usize> {
+        if p < self.n {
+            None
+        } else {
+            Some((p - self.n) / self.n)
+        }
+    }
+}
+
+/// A decision variable of the SDP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Var {
+    /// W_pq = W_qp, p ≤ q, index into [`Variables::w_pairs`].
+    W(usize),
+    /// λ_i (slope multiplier).
+    Lambda(usize),
+    /// τ_i (S-procedure multiplier of (no_trigger_con)).
+    Tau(usize),
+}
+
+/// The free entries of W and the multipliers, with their positions in the SDP vector.
+#[derive(Debug, Clone)]
+pub struct Variables {
+    pub nz: usize,
+    pub n: usize,
+    pub event: bool,
+    /// (p, q), p ≤ q.
+    pub w_pairs: Vec<(usize, usize)>,
+    /// w_index[p][q] for p ≤ q (and mirrored), `usize::MAX` when the entry is fixed at 0.
+    w_index: Vec<usize>,
+    /// For each row r of W, the columns p with W_rp free.
+    pub w_rows: Vec<Vec<usize>>,
+}
+
+impl Variables {
+    pub fn new(layout: Layout, structure: WStructure) -> Self {
+        let nz = layout.nz();
+        let n = layout.n;
+        let free = |p: usize, q: usize| match structure {
+            WStructure::Full => true,
+            WStructure::Star => match (layout.z_block(p), layout.z_block(q)) {
+                (Some(a), Some(b)) => a == b,
+                _ => true,
+            },
+        };
+        let mut w_pairs = Vec::new();
+        let mut w_index = vec![usize::MAX; nz * nz];
+        let mut w_rows = vec![Vec::new(); nz];
+        for q in 0..nz {
+            for p in 0..=q {
+                if free(p, q) {
+                    w_index[p * nz + q] = w_pairs.len();
+                    w_index[q * nz + p] = w_pairs.len();
+                    w_pairs.push((p, q));
+                }
+            }
+        }
+        for r in 0..nz {
+            for p in 0..nz {
+                if w_index[r * nz + p] != usize::MAX {
+                    w_rows[r].push(p);
+                }
+            }
+        }
+        Self {
+            nz,
+            n,
+            event: layout.event,
+            w_pairs,
+            w_index,
+            w_rows,
+        }
+    }
+
+    /// The variable W_pq, if free.
+    pub fn w(&self, p: usize, q: usize) -> Option<Var> {
+        let k = self.w_index[p * self.nz + q];
+        (k != usize::MAX).then_some(Var::W(k))
+    }
+
+    /// Length of the SDP vector: W entries, λ, then τ (event mode).
+    pub fn len(&self) -> usize {
+        self.w_pairs.len() + self.n + if self.event { self.n } else { 0 }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Position of a variable in the SDP vector.
+    pub fn position(&self, v: Var) -> usize {
+        match v {
+            Var::W(k) => k,
+            Var::Lambda(i) => self.w_pairs.len() + i,
+            Var::Tau(i) => self.w_pairs.len() + self.n + i,
+        }
+    }
+
+    /// W as a dense symmetric matrix from an SDP vector.
+    pub fn w_matrix(&self, values: &[f64]) -> DMatrix<f64> {
+        let mut w = DMatrix::zeros(self.nz, self.nz);
+        for (k, &(p, q)) in self.w_pairs.iter().enumerate() {
+            w[(p, q)] = values[k];
+            w[(q, p)] = values[k];
+        }
+        w
+    }
+}
+
+/// Receives the terms of Φ_γ: `add(p, q, var, factors)` adds var · Π factors to the symmetric
+/// entry {p, q} (each unordered entry is described once; the matrix is its symmetric closure).
+pub trait Sink {
+    fn add(&mut self, p: usize, q: usize, var: Var, factors: &[f64]);
+}
+
+/// The S-procedure data of (no_trigger_con): σ_i of (eq: rho).
+#[derive(Debug, Clone)]
+pub struct EventData {
+    pub sigma: Vec<f64>,
+}
+
+/// Adds the term of He(X) with X_pq = var · Π factors: X_pq + X_qp lands on {p, q}.
+fn he_add<S: Sink>(sink: &mut S, p: usize, q: usize, var: Var, factors: &[f64]) {
+    if p == q {
+        let mut f = Vec::with_capacity(factors.len() + 1);
+        f.push(2.0);
+        f.extend_from_slice(factors);
+        sink.add(p, p, var, &f);
+    } else {
+        sink.add(p.min(q), p.max(q), var, factors);
+    }
+}
+
+/// The nonzeros of A_γ = A + γI (state matrix of z without w, e), as (row, col, factors).
+fn a_gamma_entries(sys: &LqSystem, lay: Layout, gamma: f64) -> Vec<(usize, usize, Vec<f64>)> {
+    let n = sys.n;
+    let mut out = Vec::new();
+    for i in 0..n {
+        out.push((lay.x(i), lay.x(i), vec![-1.0]));
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = sys.adjacency[(i, j)];
+            if a != 0.0 {
+                out.push((lay.y(i, j), lay.x(j), vec![sys.beta, a]));
+            }
+            for k in 0..n {
+                let h = sys.h_blocks[j][(i, k)];
+                if h != 0.0 {
+                    out.push((lay.y(i, j), lay.y(k, j), vec![-sys.beta, h]));
+                }
+            }
+        }
+    }
+    if gamma != 0.0 {
+        for p in 0..lay.nz() {
+            out.push((p, p, vec![gamma]));
+        }
+    }
+    out
+}
+
+/// The nonzeros of E (event errors into ż), as (row in z, column index in ξ, factors).
+fn e_entries(sys: &LqSystem, lay: Layout) -> Vec<(usize, usize, Vec<f64>)> {
+    let n = sys.n;
+    let mut out = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let a = sys.adjacency[(i, j)];
+            if a != 0.0 {
+                out.push((lay.y(i, j), lay.ex(j), vec![sys.beta, a]));
+            }
+            for k in 0..n {
+                let h = sys.h_blocks[j][(i, k)];
+                if h != 0.0 {
+                    out.push((lay.y(i, j), lay.ey(k, j), vec![-sys.beta, h]));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Emits every term of Φ_γ into `sink`. `event` is `None` in continuous mode (e = 0).
+pub fn build_phi<S: Sink>(
+    sys: &LqSystem,
+    vars: &Variables,
+    gamma: f64,
+    event: Option<&EventData>,
+    sink: &mut S,
+) {
+    let n = sys.n;
+    let lay = Layout {
+        n,
+        event: event.is_some(),
+    };
+    // He(W A_γ) on (z, z): X_pq = Σ_r W_pr (A_γ)_rq.
+    for (r, q, f) in a_gamma_entries(sys, lay, gamma) {
+        for &p in &vars.w_rows[r] {
+            if let Some(v) = vars.w(p, r) {
+                he_add(sink, p, q, v, &f);
+            }
+        }
+    }
+    // 2 zᵀ W B w with B = [I_N; 0]: Φ_{z_p, w_i} = W_{p, x_i}.
+    for i in 0..n {
+        for &p in &vars.w_rows[lay.x(i)] {
+            if let Some(v) = vars.w(p, lay.x(i)) {
+                sink.add(p, lay.w(i), v, &[1.0]);
+            }
+        }
+    }
+    // 2 Σ λ_i w_i (v_i − w_i), v_i = ε_x,i − α Σ_j M_ij ỹ_ij.
+    for i in 0..n {
+        let v = Var::Lambda(i);
+        sink.add(lay.x(i), lay.w(i), v, &[1.0]);
+        for j in 0..n {
+            let mij = sys.m[(i, j)];
+            if mij != 0.0 {
+                sink.add(lay.y(i, j), lay.w(i), v, &[-sys.alpha, mij]);
+            }
+        }
+        sink.add(lay.w(i), lay.w(i), v, &[-2.0]);
+    }
+    let Some(ev) = event else { return };
+    // 2 zᵀ W E e: Φ_{z_p, e_q} = Σ_r W_pr E_rq.
+    for (r, q, f) in e_entries(sys, lay) {
+        for &p in &vars.w_rows[r] {
+            if let Some(v) = vars.w(p, r) {
+                sink.add(p, q, v, &f);
+            }
+        }
+    }
+    // Σ_i τ_i (σ_i Σ_m ((L(ỹ + e_y))_·m)_i² − e_x,i² − Σ_m e_y,im²)   (no_trigger_con)
+    for i in 0..n {
+        let v = Var::Tau(i);
+        let row: Vec<(usize, f64)> = (0..n)
+            .filter(|&k| sys.laplacian[(i, k)] != 0.0)
+            .map(|k| (k, sys.laplacian[(i, k)]))
+            .collect();
+        for m in 0..n {
+            let mut terms: Vec<(usize, f64)> = Vec::with_capacity(2 * row.len());
+            for &(k, l) in &row {
+                terms.push((lay.y(k, m), l));
+                terms.push((lay.ey(k, m), l));
+            }
+            for a in 0..terms.len() {
+                for b in a..terms.len() {
+                    let (pa, ca) = terms[a];
+                    let (pb, cb) = terms[b];
+                    sink.add(pa.min(pb), pa.max(pb), v, &[ev.sigma[i], ca, cb]);
+                }
+            }
+            sink.add(lay.ey(i, m), lay.ey(i, m), v, &[-1.0]);
+        }
+        sink.add(lay.ex(i), lay.ex(i), v, &[-1.0]);
+    }
+}
+
+/// The continuous-mode closed loop with the projection replaced by a fixed slope k_i ∈ [0, 1]:
+/// ż = (A + B diag(k) C) z, the matrix whose spectral abscissa bounds every certified rate.
+pub fn closed_loop_matrix(sys: &LqSystem, slope: &DVector<f64>) -> DMatrix<f64> {
+    let n = sys.n;
+    let lay = Layout { n, event: false };
+    let nz = lay.nz();
+    let mut a = DMatrix::zeros(nz, nz);
+    for (r, q, f) in a_gamma_entries(sys, lay, 0.0) {
+        a[(r, q)] += f.iter().product::<f64>();
+    }
+    for i in 0..n {
+        a[(lay.x(i), lay.x(i))] += slope[i];
+        for j in 0..n {
+            a[(lay.x(i), lay.y(i, j))] -= slope[i] * sys.alpha * sys.m[(i, j)];
+        }
+    }
+    a
+}

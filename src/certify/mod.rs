@@ -1,0 +1,609 @@
+//! `nse-check certify`: a verified LMI certificate of an exponential rate for linear-quadratic
+//! games with box constraints (proofs/certify.md).
+//!
+//! For a rate γ the SDP of [`sdp`] looks for W ≻ 0, λ ≥ 0 (slope of the projection) and, in
+//! event mode, τ ≥ 0 (S-procedure for (no_trigger_con)) with Φ_γ ≺ 0 ([`lmi::build_phi`]);
+//! [`verify`] then proves W ≻ 0 and Φ_γ ≺ 0 from the binary64 numbers with a rounding-covering
+//! margin. Only a verified certificate counts; the best rate is found by bisection.
+//! Then ‖z(t)‖ ≤ √((λ_max(W)‖z(0)‖² + ζ Σδ_i(0)) / λ_min(W)) e^{−γt} along (c_x_dyn_et)–
+//! (c_y_dyn_et) under (ET_law), z = (x − x*, y − 1 ⊗ x*).
+
+pub mod linear;
+pub mod lmi;
+#[cfg(feature = "sdp")]
+pub mod sdp;
+pub mod verify;
+
+use crate::config::Problem;
+use crate::game::PseudoGradient;
+use crate::Error;
+use lmi::{build_phi, EventData, Layout, LqSystem, Var, Variables, WStructure};
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+/// `--mode`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum CertifyMode {
+    /// e = 0: every player broadcasts at every instant.
+    Continuous,
+    /// The configured σ_i of (eq: rho) under (ET_law).
+    Event,
+}
+
+impl CertifyMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            CertifyMode::Continuous => "continuous",
+            CertifyMode::Event => "event",
+        }
+    }
+}
+
+/// Options of `nse-check certify`.
+#[derive(Debug, Clone)]
+pub struct CertifyOptions {
+    pub mode: CertifyMode,
+    /// Also tabulate the certified rate over an (α, β) grid.
+    pub grid: bool,
+    pub structure: WStructure,
+    /// Bisection steps on γ.
+    pub bisection_steps: usize,
+    /// Target of the time-to-ε figure: ‖z(t)‖ ≤ ε for ‖z(0)‖ = 1.
+    pub epsilon: f64,
+    /// Compute the σ-scale (event mode).
+    pub sigma_scale: bool,
+}
+
+impl Default for CertifyOptions {
+    fn default() -> Self {
+        Self {
+            mode: CertifyMode::Event,
+            grid: false,
+            structure: WStructure::Star,
+            bisection_steps: 10,
+            epsilon: 1e-3,
+            sigma_scale: true,
+        }
+    }
+}
+
+/// The multipliers of the grid: α·a and β·b for a, b in this list (5 × 5 cells).
+pub const GRID_FACTORS: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
+
+/// Evidence of one verification.
+#[derive(Debug, Clone, Serialize)]
+pub struct Evidence {
+    /// The rate γ of the LMI.
+    pub gamma: f64,
+    /// Clarabel's status for this γ.
+    pub solver_status: String,
+    pub solver_iterations: u32,
+    pub solver_seconds: f64,
+    pub verified: bool,
+    /// λ_min(W) in floating point (report only).
+    pub lambda_min_w: f64,
+    /// λ_min(−Φ_γ) in floating point (report only).
+    pub lambda_min_neg_phi: f64,
+    /// Proved: W ⪰ margin · I (0 means W ≻ 0 only).
+    pub w_margin_proved: f64,
+    /// Proved: −Φ_γ ⪰ margin · I.
+    pub phi_margin_proved: f64,
+    /// Rigorous bound of ‖Φ_exact − Φ_computed‖₂ (rounding in forming Φ).
+    pub phi_forming_error: f64,
+    /// The Cholesky shift used for −Φ_γ.
+    pub phi_cholesky_shift: f64,
+    /// Upper bound of λ_max(W) (Frobenius norm, rounded up).
+    pub lambda_max_w_bound: f64,
+    /// ζ = max_i τ_i (ln κ − ln a)/c_i / (η − 2γ) (event mode).
+    pub zeta: Option<f64>,
+    /// Why it is not verified.
+    pub failure: Option<String>,
+}
+
+/// Largest certified rate and its evidence.
+#[derive(Debug, Clone, Serialize)]
+pub struct RateResult {
+    /// The verified rate: ‖z(t)‖ ≤ C e^{−rate·t}; `None` when nothing verified.
+    pub rate: Option<f64>,
+    /// Upper bound of any certificate: min over slope 0 and 1 loops of −spectral abscissa
+    /// (and η/2 in event mode).
+    pub rate_upper_bound: f64,
+    pub sdp_solves: usize,
+    /// Evidence of the best verified γ, or of the last failure.
+    pub evidence: Option<Evidence>,
+}
+
+/// One grid cell.
+#[derive(Debug, Clone, Serialize)]
+pub struct GridCell {
+    pub alpha: f64,
+    pub beta: f64,
+    pub rate: Option<f64>,
+    pub verified: bool,
+}
+
+/// What the certificate is compared with.
+#[derive(Debug, Clone, Serialize)]
+pub struct Comparison {
+    /// The NE used (LQ projected-gradient solve), with its natural residual.
+    pub x_star: Option<Vec<f64>>,
+    pub x_star_residual: Option<f64>,
+    /// −(spectral abscissa) of the continuous-mode closed loop linearised at the NE.
+    pub linearised_rate: Option<f64>,
+    /// Decay rate of ‖z‖ fitted on a simulation of the continuous-mode algorithm from the
+    /// file's x0, y0 (own RK4).
+    pub simulated_continuous_rate: Option<f64>,
+    /// Theorem 1 as published covers the configured parameters.
+    pub theorem1_admissible: Option<bool>,
+    pub notes: Vec<String>,
+}
+
+/// The report of `nse-check certify`.
+#[derive(Debug, Clone, Serialize)]
+pub struct CertifyReport {
+    pub mode: CertifyMode,
+    pub verified: bool,
+    /// Best verified rate γ (‖z(t)‖ ≤ C e^{−γt}), `null` when none.
+    pub rate: Option<f64>,
+    /// Time after which ‖z(t)‖ ≤ ε for ‖z(0)‖ = 1, implied by the certificate.
+    pub time_to_epsilon: Option<f64>,
+    pub epsilon: f64,
+    /// Largest s with σ_i·s certified at the configured α, β (event mode), `null` otherwise.
+    pub sigma_scale_max: Option<f64>,
+    /// The configured σ_i (s = 1) is certified (event mode).
+    pub sigma_configured_certified: Option<bool>,
+    pub grid: Option<Vec<GridCell>>,
+    pub players: usize,
+    pub alpha: f64,
+    pub beta: f64,
+    pub sigma: Vec<f64>,
+    pub eta: f64,
+    pub structure: WStructure,
+    /// dim z = N + N², dim ξ (LMI size), number of SDP variables.
+    pub state_dim: usize,
+    pub lmi_dim: usize,
+    pub variables: usize,
+    pub rate_result: RateResult,
+    pub comparison: Comparison,
+    pub seconds: f64,
+}
+
+impl CertifyReport {
+    /// 0 verified, 1 not.
+    pub fn exit_code(&self) -> i32 {
+        if self.verified {
+            0
+        } else {
+            1
+        }
+    }
+}
+
+/// Everything the certificate of one (α, β, σ, mode) needs.
+#[derive(Debug, Clone)]
+pub struct CertProblem {
+    pub sys: LqSystem,
+    pub vars: Variables,
+    pub event: Option<EventData>,
+    /// η of (delta).
+    pub eta: f64,
+    /// K_i = (ln κ − ln a)/c_i.
+    pub k_delta: Vec<f64>,
+}
+
+impl CertProblem {
+    pub fn new(
+        sys: LqSystem,
+        structure: WStructure,
+        sigma: Option<Vec<f64>>,
+        eta: f64,
+        k_delta: Vec<f64>,
+    ) -> Self {
+        let layout = Layout {
+            n: sys.n,
+            event: sigma.is_some(),
+        };
+        Self {
+            vars: Variables::new(layout, structure),
+            event: sigma.map(|sigma| EventData { sigma }),
+            sys,
+            eta,
+            k_delta,
+        }
+    }
+
+    pub fn layout(&self) -> Layout {
+        Layout {
+            n: self.sys.n,
+            event: self.event.is_some(),
+        }
+    }
+
+    /// Upper bound on any certifiable rate: the loops with slope 0 and slope 1 are both
+    /// admissible (sector [0, 1]), and e = 0 is admissible in event mode, where γ < η/2.
+    pub fn rate_upper_bound(&self) -> f64 {
+        let n = self.sys.n;
+        let mut ub = f64::INFINITY;
+        for k in [0.0, 1.0] {
+            match linear::linear_rate(&self.sys, &DVector::from_element(n, k)) {
+                Some(r) => ub = ub.min(r),
+                None => ub = ub.min(0.0),
+            }
+        }
+        if self.event.is_some() {
+            ub = ub.min(self.eta / 2.0);
+        }
+        ub
+    }
+}
+
+/// Verifies a floating-point solution at rate γ (see [`verify`]). Pure: no solver involved.
+pub fn verify_solution(cp: &CertProblem, x: &[f64], gamma: f64) -> Evidence {
+    let vars = &cp.vars;
+    let mut values = x.to_vec();
+    // negative multipliers would break the S-procedure: clamp (Φ is recomputed from these)
+    for v in values.iter_mut().skip(vars.w_pairs.len()) {
+        if !(*v >= 0.0) {
+            *v = 0.0;
+        }
+    }
+    let mut failure = Vec::new();
+    let finite = values.iter().all(|v| v.is_finite());
+    if !finite {
+        failure.push("the solver returned non-finite values".to_string());
+    }
+    let w = vars.w_matrix(&values);
+    let lambda_min_w = verify::lambda_min(&w);
+    let w_check = verify::is_positive_definite(&w, 0.0, 0.5 * lambda_min_w);
+    if !w_check.passed {
+        failure.push(format!(
+            "W ≻ 0 not proved (Cholesky failed at pivot {:?}, λ_min ≈ {lambda_min_w:.3e})",
+            w_check.failed_at
+        ));
+    }
+    let dim = cp.layout().dim();
+    let mut sink = verify::EvalSink::new(vars, &values, dim);
+    build_phi(&cp.sys, vars, gamma, cp.event.as_ref(), &mut sink);
+    let (phi, rho) = sink.finish();
+    let neg_phi = -phi;
+    let lambda_min_neg_phi = verify::lambda_min(&neg_phi);
+    let phi_check = verify::is_positive_definite(&neg_phi, rho, 0.5 * lambda_min_neg_phi);
+    if !phi_check.passed {
+        failure.push(format!(
+            "Φ_γ ≺ 0 not proved (Cholesky of −Φ − cI failed at pivot {:?}, c = {:.3e}, λ_min(−Φ) ≈ {lambda_min_neg_phi:.3e})",
+            phi_check.failed_at, phi_check.shift
+        ));
+    }
+    let mut zeta = None;
+    if cp.event.is_some() {
+        if !(2.0 * gamma < cp.eta) {
+            failure.push(format!("γ = {gamma} is not below η/2 = {}", cp.eta / 2.0));
+        } else {
+            let worst = (0..cp.sys.n)
+                .map(|i| values[vars.position(Var::Tau(i))] * cp.k_delta[i])
+                .fold(0.0, f64::max);
+            zeta = Some(worst / (cp.eta - 2.0 * gamma));
+        }
+    }
+    let lambda_max_w_bound = w.iter().map(|v| v * v).sum::<f64>().sqrt() * (1.0 + 1e-9);
+    Evidence {
+        gamma,
+        solver_status: String::new(),
+        solver_iterations: 0,
+        solver_seconds: 0.0,
+        verified: failure.is_empty(),
+        lambda_min_w,
+        lambda_min_neg_phi,
+        w_margin_proved: w_check.proved_margin,
+        phi_margin_proved: phi_check.proved_margin,
+        phi_forming_error: rho,
+        phi_cholesky_shift: phi_check.shift,
+        lambda_max_w_bound,
+        zeta,
+        failure: (!failure.is_empty()).then(|| failure.join("; ")),
+    }
+}
+
+/// The rate a verified certificate at γ proves: γ itself plus the slack of its margin,
+/// since Φ_{γ+d} = Φ_γ + 2d·diag(W, 0) ⪯ (2d λ_max(W) − m) I ≺ 0 for d < m / (2 λ_max(W)).
+pub fn proved_rate(cp: &CertProblem, ev: &Evidence) -> f64 {
+    let mut d = 0.99 * ev.phi_margin_proved / (2.0 * ev.lambda_max_w_bound);
+    if !(d >= 0.0) {
+        d = 0.0;
+    }
+    let mut r = ev.gamma + d;
+    if cp.event.is_some() {
+        // stay strictly below η/2 (the δ part of V needs η − 2γ > 0)
+        r = r.min(ev.gamma.max(cp.eta / 2.0 * (1.0 - 1e-9)));
+    }
+    r
+}
+
+#[cfg(feature = "sdp")]
+fn attempt(cp: &CertProblem, gamma: f64) -> Result<Evidence, Error> {
+    let out = sdp::solve(&cp.sys, &cp.vars, gamma, cp.event.as_ref()).map_err(Error::Computation)?;
+    let mut ev = verify_solution(cp, &out.x, gamma);
+    ev.solver_status = out.status;
+    ev.solver_iterations = out.iterations;
+    ev.solver_seconds = out.solve_time;
+    Ok(ev)
+}
+
+#[cfg(not(feature = "sdp"))]
+fn attempt(_cp: &CertProblem, _gamma: f64) -> Result<Evidence, Error> {
+    Err(sdp_missing())
+}
+
+/// The error of a build without the `sdp` feature.
+pub fn sdp_missing() -> Error {
+    Error::Unsupported(
+        "certify needs Clarabel's SDP cones: install libopenblas-dev libgfortran-12-dev and build with `cargo build --release --features sdp`".into(),
+    )
+}
+
+/// The largest verified rate, by bisection on γ ∈ [0, upper bound].
+pub fn best_rate(cp: &CertProblem, steps: usize) -> Result<RateResult, Error> {
+    let ub = cp.rate_upper_bound();
+    let mut solves = 1;
+    let first = attempt(cp, 0.0)?;
+    if !first.verified {
+        return Ok(RateResult {
+            rate: None,
+            rate_upper_bound: ub,
+            sdp_solves: solves,
+            evidence: Some(first),
+        });
+    }
+    let mut best = first;
+    let (mut lo, mut hi) = (0.0, ub);
+    if ub.is_finite() && ub > 0.0 {
+        for _ in 0..steps {
+            let mid = 0.5 * (lo + hi);
+            let ev = attempt(cp, mid)?;
+            solves += 1;
+            if ev.verified {
+                lo = mid;
+                best = ev;
+            } else {
+                hi = mid;
+            }
+        }
+    }
+    let rate = proved_rate(cp, &best).max(lo);
+    Ok(RateResult {
+        rate: Some(rate),
+        rate_upper_bound: ub,
+        sdp_solves: solves,
+        evidence: Some(best),
+    })
+}
+
+/// Time after which ‖z(t)‖ ≤ ε for ‖z(0)‖ = 1, from the verified bounds
+/// λ_min(W) ≥ w_margin, λ_max(W) ≤ ‖W‖_F and V(0) ≤ λ_max(W) + ζ Σ δ_i(0).
+fn time_to_epsilon(ev: &Evidence, rate: f64, eps: f64, delta_sum0: f64) -> Option<f64> {
+    if !(rate > 0.0) || !(ev.w_margin_proved > 0.0) {
+        return None;
+    }
+    let v0 = ev.lambda_max_w_bound + ev.zeta.unwrap_or(0.0) * delta_sum0;
+    let t = ((1.0 / eps).ln() + 0.5 * (v0 / ev.w_margin_proved).ln()) / rate;
+    Some(t.max(0.0))
+}
+
+/// The LQ data of a problem, or exit 2 for other games.
+pub fn lq_data(problem: &Problem) -> Result<(DMatrix<f64>, DVector<f64>), Error> {
+    problem.game.cost.affine().ok_or_else(|| {
+        Error::Unsupported(format!(
+            "certify needs a linear-quadratic game (F(x) = M x + b); model {} with these parameters is not (spectrum_access needs tau = 1)",
+            problem.game.cost.name()
+        ))
+    })
+}
+
+fn cert_problem(
+    problem: &Problem,
+    m: &DMatrix<f64>,
+    alpha: f64,
+    beta: f64,
+    mode: CertifyMode,
+    sigma_scale: f64,
+    structure: WStructure,
+) -> CertProblem {
+    let alg = &problem.algorithm;
+    let sys = LqSystem::new(m.clone(), &problem.network, alpha, beta);
+    let k_delta: Vec<f64> = alg
+        .c
+        .iter()
+        .map(|c| (alg.kappa.ln() - alg.a.ln()) / c)
+        .collect();
+    let sigma = match mode {
+        CertifyMode::Continuous => None,
+        CertifyMode::Event => Some(alg.sigma.iter().map(|s| s * sigma_scale).collect()),
+    };
+    CertProblem::new(sys, structure, sigma, alg.eta, k_delta)
+}
+
+/// Verified at γ = 0 (any positive rate) with σ_i·s.
+fn sigma_ok(problem: &Problem, m: &DMatrix<f64>, s: f64, structure: WStructure) -> Result<bool, Error> {
+    let alg = &problem.algorithm;
+    let cp = cert_problem(problem, m, alg.alpha, alg.beta, CertifyMode::Event, s, structure);
+    Ok(attempt(&cp, 0.0)?.verified)
+}
+
+/// Largest verified scale s of the configured σ_i, and whether s = 1 verified.
+fn sigma_scale_max(
+    problem: &Problem,
+    m: &DMatrix<f64>,
+    structure: WStructure,
+) -> Result<(Option<f64>, bool), Error> {
+    let configured = sigma_ok(problem, m, 1.0, structure)?;
+    let (mut lo, mut hi);
+    if configured {
+        lo = 1.0;
+        hi = 2.0;
+        while sigma_ok(problem, m, hi, structure)? {
+            lo = hi;
+            hi *= 2.0;
+            if hi > 1024.0 {
+                return Ok((Some(lo), true));
+            }
+        }
+    } else {
+        hi = 1.0;
+        lo = 0.5;
+        loop {
+            if sigma_ok(problem, m, lo, structure)? {
+                break;
+            }
+            hi = lo;
+            lo *= 0.25;
+            if lo < 1e-4 {
+                return Ok((None, false));
+            }
+        }
+    }
+    for _ in 0..6 {
+        let mid = 0.5 * (lo + hi);
+        if sigma_ok(problem, m, mid, structure)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok((Some(lo), configured))
+}
+
+/// Runs `nse-check certify`.
+pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyReport, Error> {
+    let started = std::time::Instant::now();
+    let (m, b) = lq_data(problem)?;
+    if !cfg!(feature = "sdp") {
+        return Err(sdp_missing());
+    }
+    let n = problem.players();
+    if options.structure == WStructure::Full && n > 5 {
+        return Err(Error::Unsupported(format!(
+            "--structure full builds a dense LMI of size {}; use star for N = {n} > 5",
+            Layout {
+                n,
+                event: options.mode == CertifyMode::Event
+            }
+            .dim()
+        )));
+    }
+    let alg = &problem.algorithm;
+    let cp = cert_problem(problem, &m, alg.alpha, alg.beta, options.mode, 1.0, options.structure);
+    let rate_result = best_rate(&cp, options.bisection_steps)?;
+    let delta_sum0 = alg.delta0 * n as f64;
+    let time_to_epsilon = match (&rate_result.rate, &rate_result.evidence) {
+        (Some(r), Some(ev)) => time_to_epsilon(ev, *r, options.epsilon, delta_sum0),
+        _ => None,
+    };
+    let (sigma_scale_max, sigma_configured_certified) =
+        if options.mode == CertifyMode::Event && options.sigma_scale {
+            let (s, ok) = sigma_scale_max(problem, &m, options.structure)?;
+            (s, Some(ok))
+        } else {
+            (None, None)
+        };
+    let grid = if options.grid {
+        let mut cells = Vec::new();
+        for fa in GRID_FACTORS {
+            for fb in GRID_FACTORS {
+                let (a, bt) = (alg.alpha * fa, alg.beta * fb);
+                let cpg = cert_problem(problem, &m, a, bt, options.mode, 1.0, options.structure);
+                let r = best_rate(&cpg, options.bisection_steps.min(7))?;
+                cells.push(GridCell {
+                    alpha: a,
+                    beta: bt,
+                    verified: r.rate.is_some(),
+                    rate: r.rate,
+                });
+            }
+        }
+        Some(cells)
+    } else {
+        None
+    };
+    let comparison = compare(problem, &cp, &m, &b);
+    Ok(CertifyReport {
+        mode: options.mode,
+        verified: rate_result.rate.is_some(),
+        rate: rate_result.rate,
+        time_to_epsilon,
+        epsilon: options.epsilon,
+        sigma_scale_max,
+        sigma_configured_certified,
+        grid,
+        players: n,
+        alpha: alg.alpha,
+        beta: alg.beta,
+        sigma: alg.sigma.clone(),
+        eta: alg.eta,
+        structure: options.structure,
+        state_dim: cp.layout().nz(),
+        lmi_dim: cp.layout().dim(),
+        variables: cp.vars.len(),
+        rate_result,
+        comparison,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+fn compare(problem: &Problem, cp: &CertProblem, m: &DMatrix<f64>, b: &DVector<f64>) -> Comparison {
+    let mut notes = Vec::new();
+    let theorem1_admissible = crate::audit::bounds(problem, &crate::audit::BoundsOptions::default())
+        .ok()
+        .map(|r| r.published.admissible);
+    let Some((x_star, residual)) = linear::lq_equilibrium(&problem.game, m, b) else {
+        notes.push("no NE computed (M + Mᵀ is not positive definite): no comparison".into());
+        return Comparison {
+            x_star: None,
+            x_star_residual: None,
+            linearised_rate: None,
+            simulated_continuous_rate: None,
+            theorem1_admissible,
+            notes,
+        };
+    };
+    let slopes =
+        linear::linearisation_slopes(&problem.game, m, b, &x_star, problem.algorithm.alpha);
+    let linearised_rate = linear::linear_rate(&cp.sys, &slopes);
+    // long enough for the asymptotic rate: the file's horizon, or 25 time constants of the
+    // linearisation (at most 5000 time units)
+    let horizon = problem.simulation.as_ref().map(|s| {
+        let by_rate = linearised_rate
+            .filter(|r| *r > 0.0)
+            .map(|r| 25.0 / r)
+            .unwrap_or(0.0);
+        s.horizon.max(by_rate).min(5000.0)
+    });
+    let simulated_continuous_rate = problem.simulation.as_ref().and_then(|s| {
+        let horizon = horizon.unwrap_or(s.horizon);
+        let step = s.step.max(horizon / 200_000.0);
+        let traj = linear::simulate_continuous(
+            &problem.game,
+            &cp.sys,
+            b,
+            &x_star,
+            &s.x0,
+            &s.y0,
+            horizon,
+            step,
+        );
+        linear::observed_rate(&traj, 1e-9 * traj[0].1.max(1e-300))
+    });
+    if let Some(h) = horizon {
+        notes.push(format!(
+            "simulated: the continuous-mode ODE (x_dyn), (y_dyn) from the file's x0, y0 over [0, {h:.0}] (own RK4), decay of ||z|| fitted on the second half; the event-triggered simulator (issue #4) is not on main yet"
+        ));
+    }
+    Comparison {
+        x_star: Some(x_star.iter().cloned().collect()),
+        x_star_residual: Some(residual),
+        linearised_rate,
+        simulated_continuous_rate,
+        theorem1_admissible,
+        notes,
+    }
+}

@@ -1,0 +1,169 @@
+//! The feasibility SDP for a fixed rate γ, solved with Clarabel's semidefinite cones.
+//!
+//! Clarabel's standard form is A x + s = b, s ∈ 𝒦. A `PSDTriangleConeT(n)` slack is the
+//! column-major upper triangle of a symmetric n×n matrix S, off-diagonal entries scaled by √2:
+//! s = (S₀₀, √2 S₀₁, S₁₁, √2 S₀₂, S₁₂, S₂₂, …), index of (p, q), p ≤ q: q(q+1)/2 + p
+//! (clarabel-0.11.1 `algebra/dense/matrix_math.rs`, `svec_to_mat`). Since the LMI is
+//! homogeneous in (W, λ, τ), "W ≻ 0, Φ_γ ≺ 0" is feasible iff "W ⪰ I, Φ_γ ⪯ −I" is:
+//!
+//!   s₁ = svec(W − I)      ∈ PSD(dim z)
+//!   s₂ = svec(−Φ_γ − I)   ∈ PSD(dim ξ)
+//!   s₃ = (λ, τ)           ∈ ℝ₊
+//!
+//! minimising tr W + Σλ + Στ to keep the solution bounded.
+
+use super::lmi::{build_phi, EventData, LqSystem, Sink, Var, Variables};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+
+extern crate openblas_src;
+
+/// svec index of (p, q), p ≤ q.
+fn svec_index(p: usize, q: usize) -> usize {
+    q * (q + 1) / 2 + p
+}
+
+/// Collects Φ's coefficients as triplets of the constraint matrix (rows offset into cone 2).
+struct TripletSink<'a> {
+    vars: &'a Variables,
+    row_offset: usize,
+    rows: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
+}
+
+impl Sink for TripletSink<'_> {
+    fn add(&mut self, p: usize, q: usize, var: Var, factors: &[f64]) {
+        let (p, q) = (p.min(q), p.max(q));
+        let c: f64 = factors.iter().product();
+        let scale = if p == q { 1.0 } else { std::f64::consts::SQRT_2 };
+        // s = b − A x = −svec(Φ) − svec(I)  ⇒  A[:, v] = +svec(Φ^v)
+        self.rows.push(self.row_offset + svec_index(p, q));
+        self.cols.push(self.vars.position(var));
+        self.vals.push(scale * c);
+    }
+}
+
+/// What one SDP solve returned.
+#[derive(Debug, Clone)]
+pub struct SdpOutcome {
+    pub status: String,
+    /// The primal vector (W entries, λ, τ), whatever the status.
+    pub x: Vec<f64>,
+    pub iterations: u32,
+    pub solve_time: f64,
+}
+
+/// Solver settings: quiet, faer's supernodal LDL, Clarabel's chordal decomposition.
+fn settings() -> Result<clarabel::solver::DefaultSettings<f64>, String> {
+    DefaultSettingsBuilder::<f64>::default()
+        .verbose(false)
+        .max_iter(200)
+        .direct_solve_method("faer".to_string())
+        .chordal_decomposition_enable(true)
+        .build()
+        .map_err(|e| e.to_string())
+}
+
+/// Solves the feasibility SDP at rate γ. `Err` only when the problem could not be set up.
+pub fn solve(
+    sys: &LqSystem,
+    vars: &Variables,
+    gamma: f64,
+    event: Option<&EventData>,
+) -> Result<SdpOutcome, String> {
+    let nz = vars.nz;
+    let dim = super::lmi::Layout {
+        n: sys.n,
+        event: event.is_some(),
+    }
+    .dim();
+    let nvar = vars.len();
+    let t1 = nz * (nz + 1) / 2;
+    let t2 = dim * (dim + 1) / 2;
+    let nmult = nvar - vars.w_pairs.len();
+
+    let mut sink = TripletSink {
+        vars,
+        row_offset: t1,
+        rows: Vec::new(),
+        cols: Vec::new(),
+        vals: Vec::new(),
+    };
+    // cone 1: s = svec(W) − svec(I) = b − A x with A = −svec map, b = −svec(I)
+    for (k, &(p, q)) in vars.w_pairs.iter().enumerate() {
+        sink.rows.push(svec_index(p, q));
+        sink.cols.push(k);
+        sink.vals.push(if p == q {
+            -1.0
+        } else {
+            -std::f64::consts::SQRT_2
+        });
+    }
+    // cone 2: Φ_γ
+    build_phi(sys, vars, gamma, event, &mut sink);
+    // cone 3: multipliers ≥ 0: s = x_v
+    for k in 0..nmult {
+        sink.rows.push(t1 + t2 + k);
+        sink.cols.push(vars.w_pairs.len() + k);
+        sink.vals.push(-1.0);
+    }
+    let m = t1 + t2 + nmult;
+    let a = CscMatrix::new_from_triplets(m, nvar, sink.rows, sink.cols, sink.vals);
+    let mut b = vec![0.0; m];
+    for p in 0..nz {
+        b[svec_index(p, p)] = -1.0;
+    }
+    for p in 0..dim {
+        b[t1 + svec_index(p, p)] = -1.0;
+    }
+    let mut c = vec![0.0; nvar];
+    for (k, &(p, q)) in vars.w_pairs.iter().enumerate() {
+        if p == q {
+            c[k] = 1.0 / nz as f64;
+        }
+    }
+    for ck in c.iter_mut().skip(vars.w_pairs.len()) {
+        *ck = 1.0 / sys.n as f64;
+    }
+    let p = CscMatrix::<f64>::zeros((nvar, nvar));
+    let cones = vec![
+        SupportedConeT::PSDTriangleConeT(nz),
+        SupportedConeT::PSDTriangleConeT(dim),
+        SupportedConeT::NonnegativeConeT(nmult),
+    ];
+    let settings = settings()?;
+    let mut solver =
+        DefaultSolver::new(&p, &c, &a, &b, &cones, settings).map_err(|e| e.to_string())?;
+    // Clarabel should not panic on valid data; if it does, that is a solver failure, not a crash.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
+        solver.solve();
+        solver
+    }));
+    let solver = result.map_err(|_| "Clarabel panicked while solving the SDP".to_string())?;
+    let sol = &solver.solution;
+    Ok(SdpOutcome {
+        status: status_name(sol.status).to_string(),
+        x: sol.x.clone(),
+        iterations: sol.iterations,
+        solve_time: sol.solve_time,
+    })
+}
+
+fn status_name(s: SolverStatus) -> &'static str {
+    match s {
+        SolverStatus::Solved => "solved",
+        SolverStatus::AlmostSolved => "almost_solved",
+        SolverStatus::PrimalInfeasible => "primal_infeasible",
+        SolverStatus::AlmostPrimalInfeasible => "almost_primal_infeasible",
+        SolverStatus::DualInfeasible => "dual_infeasible",
+        SolverStatus::AlmostDualInfeasible => "almost_dual_infeasible",
+        SolverStatus::MaxIterations => "max_iterations",
+        SolverStatus::MaxTime => "max_time",
+        SolverStatus::NumericalError => "numerical_error",
+        SolverStatus::InsufficientProgress => "insufficient_progress",
+        _ => "unsolved",
+    }
+}

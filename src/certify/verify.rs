@@ -1,0 +1,245 @@
+//! A-posteriori verification of a floating-point certificate (proofs/certify.md, §4).
+//!
+//! 1. Φ_γ is formed from the binary64 values of W, λ, τ and the data by [`EvalSink`], which
+//!    also accumulates Σ|terms| per entry. With T terms of at most F factors in an entry, the
+//!    computed entry differs from the exact one by at most γ_{T+3F} Σ|terms| (Higham, *Accuracy
+//!    and Stability of Numerical Algorithms*, 2nd ed., Lemma 3.1 and eq. (3.5)); the 3F covers
+//!    the products and a relative error of up to 2u in every data value. Hence
+//!    ‖Φ_exact − Φ_computed‖₂ ≤ ‖E‖_F =: ρ with E_pq that bound.
+//! 2. [`is_positive_definite`] decides A ≻ ρ I by a floating-point Cholesky factorisation of
+//!    fl(A − cI): if it runs to completion, R̂ᵀR̂ = Ã + ΔÃ with |ΔÃ| ≤ γ_{n+1}|R̂ᵀ||R̂|
+//!    (Higham, Theorem 10.3; Demmel 1989), so ‖ΔÃ‖₂ ≤ γ_{n+1}/(1 − γ_{n+1}) tr Ã, and with
+//!    c > ρ + that + u·max|ã_ii| (plus an absolute underflow term, after Rump, *Verification of
+//!    positive definiteness*, BIT 46 (2006), Corollary 2.4) A ⪰ (c − ‖ΔÃ‖ − u max|ã_ii|) I ≻ ρ I.
+
+use super::lmi::{Sink, Var, Variables};
+use nalgebra::DMatrix;
+
+/// Unit roundoff of binary64.
+pub const UNIT_ROUNDOFF: f64 = f64::EPSILON / 2.0;
+
+/// γ_k = k u / (1 − k u) (Higham eq. (3.8)); +∞ when k u ≥ 1.
+pub fn gamma_k(k: usize) -> f64 {
+    let ku = k as f64 * UNIT_ROUNDOFF;
+    if ku >= 0.5 {
+        f64::INFINITY
+    } else {
+        // the division and product round; (1 + 4u) covers them
+        ku / (1.0 - ku) * (1.0 + 4.0 * UNIT_ROUNDOFF)
+    }
+}
+
+/// Evaluates Φ from variable values with per-entry rounding bookkeeping.
+pub struct EvalSink<'a> {
+    vars: &'a Variables,
+    values: &'a [f64],
+    dim: usize,
+    /// upper triangle, row-major p * dim + q with p ≤ q
+    value: Vec<f64>,
+    abs: Vec<f64>,
+    terms: Vec<u32>,
+    max_factors: usize,
+}
+
+impl<'a> EvalSink<'a> {
+    pub fn new(vars: &'a Variables, values: &'a [f64], dim: usize) -> Self {
+        Self {
+            vars,
+            values,
+            dim,
+            value: vec![0.0; dim * dim],
+            abs: vec![0.0; dim * dim],
+            terms: vec![0; dim * dim],
+            max_factors: 0,
+        }
+    }
+
+    /// The computed symmetric matrix and ρ, a rigorous bound of ‖Φ_exact − Φ_computed‖₂.
+    pub fn finish(self) -> (DMatrix<f64>, f64) {
+        let d = self.dim;
+        let mut m = DMatrix::zeros(d, d);
+        let mut frob2 = 0.0;
+        for p in 0..d {
+            for q in p..d {
+                let k = p * d + q;
+                m[(p, q)] = self.value[k];
+                m[(q, p)] = self.value[k];
+                if self.terms[k] > 0 {
+                    // error bound of the entry; Σ|terms| itself was summed in floating point,
+                    // (1 + γ) covers that
+                    let g = gamma_k(self.terms[k] as usize + 3 * self.max_factors + 2);
+                    let e = g * (1.0 + g) * self.abs[k];
+                    frob2 += if p == q { e * e } else { 2.0 * e * e };
+                }
+            }
+        }
+        // the Frobenius norm is summed in floating point too: (1 + 1e-9) covers γ_{d²+2}
+        // for every d the tool builds (d ≤ 10⁴)
+        (m, frob2.sqrt() * (1.0 + 1e-9))
+    }
+}
+
+impl Sink for EvalSink<'_> {
+    fn add(&mut self, p: usize, q: usize, var: Var, factors: &[f64]) {
+        let mut t = self.values[self.vars.position(var)];
+        for f in factors {
+            t *= f;
+        }
+        let k = p.min(q) * self.dim + p.max(q);
+        self.value[k] += t;
+        self.abs[k] += t.abs();
+        self.terms[k] += 1;
+        // the variable is one more factor
+        self.max_factors = self.max_factors.max(factors.len() + 1);
+    }
+}
+
+/// Outcome of the positive-definiteness test.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PdCheck {
+    /// The Cholesky factorisation of fl(A − cI) ran to completion.
+    pub passed: bool,
+    /// The shift c used.
+    pub shift: f64,
+    /// The margin m that was proved: A_exact ⪰ m I with m ≥ 0 (m = 0 means "≻ 0" only).
+    pub proved_margin: f64,
+    /// First failing pivot (0-based), when it failed.
+    pub failed_at: Option<usize>,
+}
+
+/// The shift c of the Cholesky test for A ≻ ρ I (see the module docs).
+fn cholesky_shift(a: &DMatrix<f64>, rho: f64) -> f64 {
+    let n = a.nrows();
+    let u = UNIT_ROUNDOFF;
+    let g = gamma_k(n + 1);
+    let mut trace = 0.0;
+    let mut max_diag: f64 = 0.0;
+    for i in 0..n {
+        trace += a[(i, i)].max(0.0);
+        max_diag = max_diag.max(a[(i, i)].abs());
+    }
+    // tr Ã ≤ (1 + u) tr A for c ≥ 0; the sum above rounds: (1 + γ_n)
+    let trace = trace * (1.0 + gamma_k(n + 1));
+    // Rump's absolute underflow term, with the smallest normal number for η (larger, safer)
+    let underflow = 4.0 * (n as f64 + 1.0) * (2.0 * (n as f64 + 2.0) + max_diag) * f64::MIN_POSITIVE;
+    let c = rho + g / (1.0 - g) * trace * (1.0 + u) + u * (max_diag + rho) + underflow;
+    // c / (1 − u) covers u·c in the diagonal rounding; (1 + 16u) the arithmetic above
+    c / (1.0 - u) * (1.0 + 16.0 * u)
+}
+
+/// Cholesky of a symmetric matrix (lower, in place on a copy); `Err(k)` at the first pivot
+/// that is not > 0. Written out so that the computation the bound refers to is the one run.
+fn cholesky_runs(a: &DMatrix<f64>) -> Result<(), usize> {
+    let n = a.nrows();
+    let mut l = DMatrix::<f64>::zeros(n, n);
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        if !(d > 0.0) || !d.is_finite() {
+            return Err(j);
+        }
+        let djj = d.sqrt();
+        l[(j, j)] = djj;
+        for i in j + 1..n {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = s / djj;
+        }
+    }
+    Ok(())
+}
+
+/// Proves A_exact ≻ 0 for every symmetric A_exact with ‖A_exact − A‖₂ ≤ ρ, where A is the
+/// given binary64 symmetric matrix; also tries to prove the margin `target` (A_exact ⪰ target·I).
+pub fn is_positive_definite(a: &DMatrix<f64>, rho: f64, target: f64) -> PdCheck {
+    let n = a.nrows();
+    if !a.iter().all(|v| v.is_finite()) || !rho.is_finite() {
+        return PdCheck {
+            passed: false,
+            shift: f64::NAN,
+            proved_margin: 0.0,
+            failed_at: Some(0),
+        };
+    }
+    let attempt = |margin: f64| {
+        let c = cholesky_shift(a, rho + margin);
+        let mut shifted = a.clone();
+        for i in 0..n {
+            shifted[(i, i)] -= c;
+        }
+        (c, cholesky_runs(&shifted))
+    };
+    if target > 0.0 && target.is_finite() {
+        if let (c, Ok(())) = attempt(target) {
+            return PdCheck {
+                passed: true,
+                shift: c,
+                proved_margin: target,
+                failed_at: None,
+            };
+        }
+    }
+    let (c, r) = attempt(0.0);
+    PdCheck {
+        passed: r.is_ok(),
+        shift: c,
+        proved_margin: 0.0,
+        failed_at: r.err(),
+    }
+}
+
+/// The smallest eigenvalue (floating point, for the report only; never part of a proof).
+pub fn lambda_min(a: &DMatrix<f64>) -> f64 {
+    a.clone()
+        .symmetric_eigenvalues()
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn identity_is_positive_definite_with_margin() {
+        let a = DMatrix::<f64>::identity(50, 50);
+        let r = is_positive_definite(&a, 0.0, 0.5);
+        assert!(r.passed);
+        assert_eq!(r.proved_margin, 0.5);
+    }
+
+    #[test]
+    fn singular_and_indefinite_matrices_fail() {
+        // rank one: x xᵀ, PSD but singular: the shift must make it fail
+        let x = nalgebra::DVector::from_fn(20, |i, _| (i as f64 + 1.0).sqrt());
+        let a = &x * x.transpose();
+        assert!(!is_positive_definite(&a, 0.0, 0.0).passed);
+        let mut b = DMatrix::<f64>::identity(3, 3);
+        b[(2, 2)] = -1e-300;
+        assert!(!is_positive_definite(&b, 0.0, 0.0).passed);
+    }
+
+    #[test]
+    fn nearly_singular_within_rounding_fails_but_clear_margin_passes() {
+        // diag(1, 1e-17): positive definite, but 1e-17 is below the rounding shift of tr ≈ 1
+        let mut a = DMatrix::<f64>::identity(2, 2);
+        a[(1, 1)] = 1e-17;
+        assert!(!is_positive_definite(&a, 0.0, 0.0).passed);
+        a[(1, 1)] = 1e-6;
+        assert!(is_positive_definite(&a, 0.0, 0.0).passed);
+        // a perturbation radius larger than the smallest eigenvalue defeats it
+        assert!(!is_positive_definite(&a, 2e-6, 0.0).passed);
+    }
+
+    #[test]
+    fn gamma_is_monotone_and_small() {
+        assert!(gamma_k(10) > 10.0 * UNIT_ROUNDOFF);
+        assert!(gamma_k(10) < 11.0 * UNIT_ROUNDOFF);
+        assert!(gamma_k(usize::MAX / 2).is_infinite());
+    }
+}

@@ -1,0 +1,175 @@
+//! Text form of the `certify` report.
+
+use super::{fmt_num, fmt_opt};
+use crate::certify::{CertifyReport, GRID_FACTORS};
+use std::fmt::Write;
+
+/// The readable report of `nse-check certify`.
+pub fn render_certify(r: &CertifyReport) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "nse-check certify: N = {} players, mode {}, W structure {}",
+        r.players,
+        r.mode.name(),
+        r.structure.name()
+    );
+    let _ = writeln!(
+        out,
+        "  alpha = {}  beta = {}  eta = {}   state dim N+N^2 = {}   LMI dim = {}   SDP variables = {}",
+        fmt_num(r.alpha),
+        fmt_num(r.beta),
+        fmt_num(r.eta),
+        r.state_dim,
+        r.lmi_dim,
+        r.variables
+    );
+    let rr = &r.rate_result;
+    let _ = writeln!(out, "\nCertificate (proofs/certify.md)");
+    match (r.verified, rr.rate) {
+        (true, Some(rate)) => {
+            let _ = writeln!(
+                out,
+                "  VERIFIED: ||z(t)|| <= C exp(-{} t), z = (x - x*, y - 1(x)x*)",
+                fmt_num(rate)
+            );
+            let _ = writeln!(
+                out,
+                "  time to ||z|| <= {} for ||z(0)|| = 1: {}",
+                r.epsilon,
+                fmt_opt(r.time_to_epsilon)
+            );
+        }
+        _ => {
+            let _ = writeln!(out, "  NOT VERIFIED: no rate could be certified");
+        }
+    }
+    let _ = writeln!(
+        out,
+        "  upper bound of any certificate (slope-0/1 loops{}): {}",
+        if r.mode.name() == "event" {
+            ", eta/2"
+        } else {
+            ""
+        },
+        fmt_num(rr.rate_upper_bound)
+    );
+    let _ = writeln!(out, "  SDP solves: {}", rr.sdp_solves);
+    if let Some(ev) = &rr.evidence {
+        let _ = writeln!(
+            out,
+            "  evidence at gamma = {}: solver {} ({} iterations, {:.2} s)",
+            fmt_num(ev.gamma),
+            ev.solver_status,
+            ev.solver_iterations,
+            ev.solver_seconds
+        );
+        let _ = writeln!(
+            out,
+            "    lambda_min(W) ~ {}  proved W >= {} I;  lambda_min(-Phi) ~ {}  proved -Phi >= {} I",
+            fmt_num(ev.lambda_min_w),
+            fmt_num(ev.w_margin_proved),
+            fmt_num(ev.lambda_min_neg_phi),
+            fmt_num(ev.phi_margin_proved)
+        );
+        let _ = writeln!(
+            out,
+            "    rounding bound of forming Phi: {:.3e}   Cholesky shift: {:.3e}   ||W|| <= {}",
+            ev.phi_forming_error,
+            ev.phi_cholesky_shift,
+            fmt_num(ev.lambda_max_w_bound)
+        );
+        if let Some(z) = ev.zeta {
+            let _ = writeln!(out, "    zeta (delta part of V) = {}", fmt_num(z));
+        }
+        if let Some(f) = &ev.failure {
+            let _ = writeln!(out, "    failed: {f}");
+        }
+    }
+    if let Some(ok) = r.sigma_configured_certified {
+        let _ = writeln!(out, "\nEvent trigger thresholds");
+        let s: Vec<String> = r.sigma.iter().map(|v| fmt_num(*v)).collect();
+        let _ = writeln!(
+            out,
+            "  configured sigma_i = [{}]: {}",
+            s.join(", "),
+            if ok { "certified" } else { "NOT certified" }
+        );
+        match r.sigma_scale_max {
+            Some(smax) => {
+                let s: Vec<String> = r.sigma.iter().map(|v| fmt_num(v * smax)).collect();
+                let _ = writeln!(
+                    out,
+                    "  largest certified common scale s = {} (sigma_i * s = [{}])",
+                    fmt_num(smax),
+                    s.join(", ")
+                );
+            }
+            None => {
+                let _ = writeln!(out, "  no scale s >= 1e-4 of sigma_i is certified");
+            }
+        }
+    }
+    let c = &r.comparison;
+    let _ = writeln!(out, "\nComparison");
+    if let Some(x) = &c.x_star {
+        let xs: Vec<String> = x.iter().map(|v| format!("{v:.4}")).collect();
+        let _ = writeln!(
+            out,
+            "  NE x* = [{}]  (residual {:.1e})",
+            xs.join(", "),
+            c.x_star_residual.unwrap_or(f64::NAN)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "  certified rate              {}",
+        fmt_opt(r.rate)
+    );
+    let _ = writeln!(
+        out,
+        "  linearised closed loop      {}   (-spectral abscissa, continuous mode)",
+        fmt_opt(c.linearised_rate)
+    );
+    let _ = writeln!(
+        out,
+        "  simulated (continuous)      {}   (fitted decay of ||z||)",
+        fmt_opt(c.simulated_continuous_rate)
+    );
+    if let Some(t) = c.theorem1_admissible {
+        let _ = writeln!(
+            out,
+            "  Theorem 1 (published) covers these parameters: {}",
+            if t { "yes" } else { "no" }
+        );
+    }
+    for n in &c.notes {
+        let _ = writeln!(out, "  note: {n}");
+    }
+    if let Some(grid) = &r.grid {
+        let _ = writeln!(
+            out,
+            "\nCertified rate over the (alpha, beta) grid ({} mode; '-' = not certified)",
+            r.mode.name()
+        );
+        let _ = write!(out, "  {:>10} |", "alpha\\beta");
+        for fb in GRID_FACTORS {
+            let _ = write!(out, " {:>10}", fmt_num(r.beta * fb));
+        }
+        let _ = writeln!(out);
+        for (ia, fa) in GRID_FACTORS.iter().enumerate() {
+            let _ = write!(out, "  {:>10} |", fmt_num(r.alpha * fa));
+            for ib in 0..GRID_FACTORS.len() {
+                let cell = &grid[ia * GRID_FACTORS.len() + ib];
+                let _ = write!(
+                    out,
+                    " {:>10}",
+                    cell.rate.map(|v| format!("{v:.4}")).unwrap_or("-".into())
+                );
+            }
+            let _ = writeln!(out);
+        }
+    }
+    let _ = writeln!(out, "\n({:.1} s)", r.seconds);
+    out
+}
