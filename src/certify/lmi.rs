@@ -233,6 +233,19 @@ pub trait Sink {
     fn add(&mut self, p: usize, q: usize, var: Var, factors: &[f64]);
 }
 
+/// How w = P_𝒳(u) − P_𝒳(u*) is related to v = u − u*.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProjectionModel {
+    /// Box constraints: per coordinate w_i (v_i − w_i) ≥ 0 (slope in [0, 1]), multiplier λ_i ≥ 0.
+    /// This is what `certify` uses: it holds for every trajectory.
+    Sector,
+    /// No constraint is ever active: w = v, imposed by −μ_i (w_i − v_i)² with μ_i ≥ 0
+    /// (Finsler's lemma). For the linear loop only (a reference, and the test that the
+    /// certificate then approaches the spectral abscissa).
+    Identity,
+}
+
 /// The S-procedure data of (no_trigger_con): σ_i of (eq: rho).
 #[derive(Debug, Clone)]
 pub struct EventData {
@@ -309,6 +322,18 @@ pub fn build_phi<S: Sink>(
     event: Option<&EventData>,
     sink: &mut S,
 ) {
+    build_phi_with(sys, vars, gamma, event, ProjectionModel::Sector, sink)
+}
+
+/// [`build_phi`] with a choice of [`ProjectionModel`].
+pub fn build_phi_with<S: Sink>(
+    sys: &LqSystem,
+    vars: &Variables,
+    gamma: f64,
+    event: Option<&EventData>,
+    projection: ProjectionModel,
+    sink: &mut S,
+) {
     let n = sys.n;
     let lay = Layout {
         n,
@@ -332,6 +357,26 @@ pub fn build_phi<S: Sink>(
     }
     // 2 Σ λ_i w_i (v_i − w_i), v_i = ε_x,i − α Σ_j M_ij ỹ_ij.
     for i in 0..n {
+        if projection == ProjectionModel::Identity {
+            // −μ_i (w_i − v_i)², w_i − v_i = w_i − ε_x,i + α Σ_j M_ij ỹ_ij
+            let mut terms = vec![(lay.w(i), vec![1.0]), (lay.x(i), vec![-1.0])];
+            for j in 0..n {
+                if sys.m[(i, j)] != 0.0 {
+                    terms.push((lay.y(i, j), vec![sys.alpha, sys.m[(i, j)]]));
+                }
+            }
+            for a in 0..terms.len() {
+                for b in a..terms.len() {
+                    let (pa, ref fa) = terms[a];
+                    let (pb, ref fb) = terms[b];
+                    let mut f = vec![-1.0];
+                    f.extend_from_slice(fa);
+                    f.extend_from_slice(fb);
+                    sink.add(pa.min(pb), pa.max(pb), Var::Lambda(i), &f);
+                }
+            }
+            continue;
+        }
         let v = Var::Lambda(i);
         sink.add(lay.x(i), lay.w(i), v, &[1.0]);
         for j in 0..n {
@@ -394,4 +439,126 @@ pub fn closed_loop_matrix(sys: &LqSystem, slope: &DVector<f64>) -> DMatrix<f64> 
         }
     }
     a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::certify::verify::EvalSink;
+
+    fn ring(n: usize) -> Digraph {
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            if j == (i + n - 1) % n || (i == 0 && j == 2 % n && n > 2) {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        Digraph::from_adjacency(a).unwrap()
+    }
+
+    /// Φ_γ by dense matrix algebra, straight from the quadratic form in the module docs.
+    fn dense_phi(
+        sys: &LqSystem,
+        w: &DMatrix<f64>,
+        lambda: &[f64],
+        tau: &[f64],
+        sigma: &[f64],
+        gamma: f64,
+    ) -> DMatrix<f64> {
+        let n = sys.n;
+        let lay = Layout { n, event: true };
+        let (nz, d) = (lay.nz(), lay.dim());
+        let a = closed_loop_matrix(sys, &DVector::zeros(n));
+        let mut bw = DMatrix::<f64>::zeros(nz, n);
+        let mut c = DMatrix::<f64>::zeros(n, nz);
+        for i in 0..n {
+            bw[(i, i)] = 1.0;
+            c[(i, lay.x(i))] = 1.0;
+            for j in 0..n {
+                c[(i, lay.y(i, j))] = -sys.alpha * sys.m[(i, j)];
+            }
+        }
+        let ne = nz;
+        let mut e = DMatrix::<f64>::zeros(nz, ne);
+        // e columns: e_x,j at j, e_y,ij at n + j n + i
+        for j in 0..n {
+            for i in 0..n {
+                e[(lay.y(i, j), j)] += sys.beta * sys.adjacency[(i, j)];
+                for k in 0..n {
+                    e[(lay.y(i, j), n + j * n + k)] -= sys.beta * sys.h_blocks[j][(i, k)];
+                }
+            }
+        }
+        // Σ_j a_ij Δ_ij as a linear map of (z, e): rows (i, m)
+        let mut g = DMatrix::<f64>::zeros(n * n, d);
+        for i in 0..n {
+            for m in 0..n {
+                for k in 0..n {
+                    g[(i * n + m, lay.y(k, m))] += sys.laplacian[(i, k)];
+                    g[(i * n + m, lay.ey(k, m))] += sys.laplacian[(i, k)];
+                }
+            }
+        }
+        let mut phi = DMatrix::<f64>::zeros(d, d);
+        let wa = w * &a;
+        phi.view_mut((0, 0), (nz, nz))
+            .copy_from(&(&wa + wa.transpose() + w * (2.0 * gamma)));
+        let lam = DMatrix::from_diagonal(&DVector::from_column_slice(lambda));
+        let zw = w * &bw + c.transpose() * &lam;
+        phi.view_mut((0, nz), (nz, n)).copy_from(&zw);
+        phi.view_mut((nz, 0), (n, nz)).copy_from(&zw.transpose());
+        phi.view_mut((nz, nz), (n, n)).copy_from(&(&lam * -2.0));
+        let we = w * &e;
+        phi.view_mut((0, nz + n), (nz, ne)).copy_from(&we);
+        phi.view_mut((nz + n, 0), (ne, nz)).copy_from(&we.transpose());
+        for i in 0..n {
+            for m in 0..n {
+                let row = g.row(i * n + m).into_owned();
+                phi += row.transpose() * row * (tau[i] * sigma[i]);
+                phi[(lay.ey(i, m), lay.ey(i, m))] -= tau[i];
+            }
+            phi[(lay.ex(i), lay.ex(i))] -= tau[i];
+        }
+        phi
+    }
+
+    #[test]
+    fn phi_matches_the_dense_formula() {
+        let n = 3;
+        let g = ring(n);
+        let m = DMatrix::from_row_slice(3, 3, &[2.0, 0.5, -0.3, 0.4, 1.5, 0.2, 0.1, -0.6, 1.8]);
+        let sys = LqSystem::new(m, &g, 0.3, 1.7);
+        let lay = Layout { n, event: true };
+        let vars = Variables::new(lay, WStructure::Full);
+        let values: Vec<f64> = (0..vars.len())
+            .map(|k| ((k * 37 % 101) as f64) / 50.0 - 0.7)
+            .collect();
+        let sigma = vec![0.3, 0.5, 0.2];
+        let ev = EventData {
+            sigma: sigma.clone(),
+        };
+        let mut sink = EvalSink::new(&vars, &values, lay.dim());
+        build_phi(&sys, &vars, 0.25, Some(&ev), &mut sink);
+        let (phi, rho) = sink.finish();
+        let w = vars.w_matrix(&values);
+        let lambda: Vec<f64> = (0..n).map(|i| values[vars.position(Var::Lambda(i))]).collect();
+        let tau: Vec<f64> = (0..n).map(|i| values[vars.position(Var::Tau(i))]).collect();
+        let reference = dense_phi(&sys, &w, &lambda, &tau, &sigma, 0.25);
+        let diff = (&phi - &reference).abs().max();
+        assert!(diff < 1e-12, "max |Φ − Φ_ref| = {diff}");
+        // the rounding bound is small but covers the difference to the reference
+        assert!(rho > 0.0 && rho < 1e-10 && diff <= rho * 10.0, "rho {rho}, diff {diff}");
+    }
+
+    #[test]
+    fn star_structure_has_no_cross_block_entries() {
+        let lay = Layout { n: 4, event: false };
+        let v = Variables::new(lay, WStructure::Star);
+        assert!(v.w(lay.y(0, 1), lay.y(2, 1)).is_some());
+        assert!(v.w(lay.y(0, 1), lay.y(0, 2)).is_none());
+        assert!(v.w(lay.x(3), lay.y(0, 2)).is_some());
+        // N(N+1)/2 + N·N² + N·N(N+1)/2
+        assert_eq!(v.w_pairs.len(), 10 + 64 + 40);
+    }
 }

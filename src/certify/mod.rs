@@ -17,7 +17,7 @@ pub mod verify;
 use crate::config::Problem;
 use crate::game::PseudoGradient;
 use crate::Error;
-use lmi::{build_phi, EventData, Layout, LqSystem, Var, Variables, WStructure};
+use lmi::{build_phi_with, EventData, Layout, LqSystem, ProjectionModel, Var, Variables, WStructure};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
@@ -190,6 +190,8 @@ pub struct CertProblem {
     pub eta: f64,
     /// K_i = (ln κ − ln a)/c_i.
     pub k_delta: Vec<f64>,
+    /// [`ProjectionModel::Sector`] for every certificate the CLI reports.
+    pub projection: ProjectionModel,
 }
 
 impl CertProblem {
@@ -210,6 +212,7 @@ impl CertProblem {
             sys,
             eta,
             k_delta,
+            projection: ProjectionModel::Sector,
         }
     }
 
@@ -225,7 +228,11 @@ impl CertProblem {
     pub fn rate_upper_bound(&self) -> f64 {
         let n = self.sys.n;
         let mut ub = f64::INFINITY;
-        for k in [0.0, 1.0] {
+        let slopes: &[f64] = match self.projection {
+            ProjectionModel::Sector => &[0.0, 1.0],
+            ProjectionModel::Identity => &[1.0],
+        };
+        for &k in slopes {
             match linear::linear_rate(&self.sys, &DVector::from_element(n, k)) {
                 Some(r) => ub = ub.min(r),
                 None => ub = ub.min(0.0),
@@ -264,7 +271,7 @@ pub fn verify_solution(cp: &CertProblem, x: &[f64], gamma: f64) -> Evidence {
     }
     let dim = cp.layout().dim();
     let mut sink = verify::EvalSink::new(vars, &values, dim);
-    build_phi(&cp.sys, vars, gamma, cp.event.as_ref(), &mut sink);
+    build_phi_with(&cp.sys, vars, gamma, cp.event.as_ref(), cp.projection, &mut sink);
     let (phi, rho) = sink.finish();
     let neg_phi = -phi;
     let lambda_min_neg_phi = verify::lambda_min(&neg_phi);
@@ -320,9 +327,11 @@ pub fn proved_rate(cp: &CertProblem, ev: &Evidence) -> f64 {
     r
 }
 
+/// One SDP solve at γ and its verification.
 #[cfg(feature = "sdp")]
-fn attempt(cp: &CertProblem, gamma: f64) -> Result<Evidence, Error> {
-    let out = sdp::solve(&cp.sys, &cp.vars, gamma, cp.event.as_ref()).map_err(Error::Computation)?;
+pub fn attempt(cp: &CertProblem, gamma: f64) -> Result<Evidence, Error> {
+    let out = sdp::solve(&cp.sys, &cp.vars, gamma, cp.event.as_ref(), cp.projection)
+        .map_err(Error::Computation)?;
     let mut ev = verify_solution(cp, &out.x, gamma);
     ev.solver_status = out.status;
     ev.solver_iterations = out.iterations;
@@ -330,8 +339,9 @@ fn attempt(cp: &CertProblem, gamma: f64) -> Result<Evidence, Error> {
     Ok(ev)
 }
 
+/// Without the `sdp` feature there is no solver.
 #[cfg(not(feature = "sdp"))]
-fn attempt(_cp: &CertProblem, _gamma: f64) -> Result<Evidence, Error> {
+pub fn attempt(_cp: &CertProblem, _gamma: f64) -> Result<Evidence, Error> {
     Err(sdp_missing())
 }
 

@@ -12,7 +12,7 @@
 //!
 //! minimising tr W + Σλ + Στ to keep the solution bounded.
 
-use super::lmi::{build_phi, EventData, LqSystem, Sink, Var, Variables};
+use super::lmi::{build_phi_with, EventData, LqSystem, ProjectionModel, Sink, Var, Variables};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
@@ -59,10 +59,13 @@ pub struct SdpOutcome {
 /// Solver settings: quiet, faer's supernodal LDL, Clarabel's chordal decomposition.
 fn settings() -> Result<clarabel::solver::DefaultSettings<f64>, String> {
     DefaultSettingsBuilder::<f64>::default()
-        .verbose(false)
+        .verbose(std::env::var_os("NSE_SDP_VERBOSE").is_some())
         .max_iter(200)
         .direct_solve_method("faer".to_string())
         .chordal_decomposition_enable(true)
+        .chordal_decomposition_merge_method(
+            std::env::var("NSE_CHORDAL_MERGE").unwrap_or_else(|_| "clique_graph".into()),
+        )
         .build()
         .map_err(|e| e.to_string())
 }
@@ -73,6 +76,7 @@ pub fn solve(
     vars: &Variables,
     gamma: f64,
     event: Option<&EventData>,
+    projection: ProjectionModel,
 ) -> Result<SdpOutcome, String> {
     let nz = vars.nz;
     let dim = super::lmi::Layout {
@@ -103,7 +107,7 @@ pub fn solve(
         });
     }
     // cone 2: Φ_γ
-    build_phi(sys, vars, gamma, event, &mut sink);
+    build_phi_with(sys, vars, gamma, event, projection, &mut sink);
     // cone 3: multipliers ≥ 0: s = x_v
     for k in 0..nmult {
         sink.rows.push(t1 + t2 + k);
