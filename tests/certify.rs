@@ -1,0 +1,235 @@
+//! `nse-check certify` (issue #6). The tests that solve SDPs need `--features sdp`.
+
+use nalgebra::{DMatrix, DVector};
+use nse_check::certify::lmi::{LqSystem, ProjectionModel, WStructure};
+use nse_check::certify::linear::{
+    linear_rate, lq_equilibrium, observed_rate, simulate_continuous, spectral_abscissa,
+};
+use nse_check::game::{CostModel, Game, LinearQuadratic};
+use nse_check::network::Digraph;
+
+/// A strongly connected digraph: the ring i hears i−1, plus i hears i+2 for even i.
+fn ring_with_chords(n: usize) -> Digraph {
+    let a = DMatrix::from_fn(n, n, |i, j| {
+        let ring = j == (i + n - 1) % n;
+        let chord = n > 3 && i % 2 == 0 && j == (i + 2) % n && j != i;
+        if ring || chord {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    Digraph::from_adjacency(a).unwrap()
+}
+
+fn lq_game(m: &DMatrix<f64>, b: &DVector<f64>, lower: f64, upper: f64) -> Game {
+    let n = b.len();
+    Game {
+        lower: DVector::from_element(n, lower),
+        upper: DVector::from_element(n, upper),
+        cost: CostModel::LinearQuadratic(LinearQuadratic {
+            matrix: m.clone(),
+            offset: b.clone(),
+        }),
+    }
+}
+
+/// A game whose gradient play is strongly rotational: with α = β = 0.5 the linearised loop
+/// has an eigenvalue with Re λ ≈ +0.30; the box keeps the oscillation bounded.
+fn oscillating() -> (DMatrix<f64>, DVector<f64>, Digraph, f64, f64) {
+    let m = DMatrix::from_row_slice(2, 2, &[0.2, 3.0, -3.0, 0.2]);
+    let x_star = DVector::from_element(2, 5.0);
+    let b = -(&m * &x_star);
+    let g = Digraph::from_adjacency(DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 1.0, 0.0])).unwrap();
+    (m, b, g, 0.5, 0.5)
+}
+
+#[test]
+fn the_oscillating_case_oscillates() {
+    let (m, b, g, alpha, beta) = oscillating();
+    let sys = LqSystem::new(m.clone(), &g, alpha, beta);
+    let rate = linear_rate(&sys, &DVector::from_element(2, 1.0)).unwrap();
+    assert!(rate < 0.0, "linearised loop must be unstable, rate {rate}");
+    let game = lq_game(&m, &b, 0.0, 10.0);
+    let (x_star, res) = lq_equilibrium(&game, &m, &b).unwrap();
+    assert!(res < 1e-9);
+    let traj = simulate_continuous(
+        &game,
+        &sys,
+        &b,
+        &x_star,
+        &[6.0, 4.0],
+        &[vec![5.0, 5.0], vec![5.0, 5.0]],
+        200.0,
+        0.005,
+    );
+    // sustained: in the last quarter the error is still of order one
+    let late = traj[traj.len() * 3 / 4..]
+        .iter()
+        .map(|p| p.1)
+        .fold(0.0, f64::max);
+    assert!(late > 0.5, "late error {late}");
+}
+
+#[test]
+fn spectral_abscissa_of_a_known_matrix() {
+    let a = DMatrix::from_row_slice(3, 3, &[-1.0, 4.0, 0.0, -4.0, -1.0, 0.0, 0.0, 0.0, -0.2]);
+    assert!((spectral_abscissa(&a).unwrap() + 0.2).abs() < 1e-10);
+}
+
+#[cfg(feature = "sdp")]
+mod with_sdp {
+    use super::*;
+    use nse_check::certify::{best_rate, certify, CertProblem, CertifyMode, CertifyOptions};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use std::path::Path;
+
+    fn example() -> nse_check::config::Problem {
+        nse_check::config::Problem::from_path(Path::new("examples/spectrum_access.toml")).unwrap()
+    }
+
+    fn k_delta(n: usize) -> Vec<f64> {
+        vec![(1.075f64.ln() - 0.05f64.ln()) / 1.0; n]
+    }
+
+    /// Acceptance: the paper's α = 0.14, β = 1.5 (outside Theorem 1) certified in continuous
+    /// mode, never above the linearised or the simulated rate.
+    #[test]
+    fn example_continuous_is_certified_where_theorem_1_is_not() {
+        let p = example();
+        let opts = CertifyOptions {
+            mode: CertifyMode::Continuous,
+            bisection_steps: 8,
+            ..Default::default()
+        };
+        let r = certify(&p, &opts).unwrap();
+        assert!(r.verified, "{:?}", r.rate_result.evidence);
+        let rate = r.rate.unwrap();
+        let lin = r.comparison.linearised_rate.unwrap();
+        let sim = r.comparison.simulated_continuous_rate.unwrap();
+        assert!(rate > 0.02, "rate {rate}");
+        assert!(rate <= lin * (1.0 + 1e-9), "rate {rate} > linearised {lin}");
+        assert!(rate <= sim + 1e-3, "rate {rate} > simulated {sim}");
+        assert_eq!(r.comparison.theorem1_admissible, Some(false));
+        assert!(r.time_to_epsilon.unwrap() > 0.0);
+        assert_eq!(r.exit_code(), 0);
+    }
+
+    /// Event mode: the σ scale is consistent with the verdict on the configured σ_i.
+    #[test]
+    fn example_event_mode_reports_a_consistent_sigma_scale() {
+        let p = example();
+        let r = certify(
+            &p,
+            &CertifyOptions {
+                bisection_steps: 4,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let s = r.sigma_scale_max.expect("some scale of sigma certifies");
+        let configured = r.sigma_configured_certified.unwrap();
+        assert!(s > 0.0);
+        assert_eq!(configured, s >= 1.0, "s_max {s}, configured {configured}");
+        assert_eq!(configured, r.verified);
+    }
+
+    /// With no constraint active (w = v) and continuous communication, the certificate is the
+    /// Lyapunov inequality of the linear loop, so bisection must approach −(spectral abscissa):
+    /// within 2 % with a full W (12 bisection steps resolve 0.025 %).
+    #[test]
+    fn unconstrained_certified_rate_approaches_the_spectral_abscissa() {
+        for (n, seed) in [(2usize, 1u64), (3, 2)] {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let m = DMatrix::from_fn(n, n, |i, j| {
+                if i == j {
+                    1.0 + rng.random::<f64>()
+                } else {
+                    0.6 * (rng.random::<f64>() - 0.5)
+                }
+            });
+            let g = ring_with_chords(n);
+            let sys = LqSystem::new(m, &g, 0.3, 2.0);
+            let lin = linear_rate(&sys, &DVector::from_element(n, 1.0)).unwrap();
+            let mut cp = CertProblem::new(sys, WStructure::Full, None, 10.0, k_delta(n));
+            cp.projection = ProjectionModel::Identity;
+            let r = best_rate(&cp, 12).unwrap();
+            let rate = r.rate.expect("the stable linear loop certifies");
+            assert!(rate <= lin * (1.0 + 1e-9), "N = {n}: {rate} > {lin}");
+            assert!(rate >= 0.98 * lin, "N = {n}: {rate} vs abscissa rate {lin}");
+        }
+    }
+
+    /// An unstable linearised loop (sustained oscillation) is never certified, in either mode.
+    #[test]
+    fn sustained_oscillation_never_certifies() {
+        let (m, _b, g, alpha, beta) = oscillating();
+        for sigma in [None, Some(vec![0.1, 0.1])] {
+            for structure in [WStructure::Star, WStructure::Full] {
+                let sys = LqSystem::new(m.clone(), &g, alpha, beta);
+                let cp = CertProblem::new(sys, structure, sigma.clone(), 10.0, k_delta(2));
+                let r = best_rate(&cp, 6).unwrap();
+                assert!(r.rate.is_none(), "certified {:?}", r.rate);
+                assert!(!r.evidence.unwrap().verified);
+            }
+        }
+    }
+
+    /// On random small games with box constraints a verified rate never exceeds the decay seen
+    /// in simulation (own RK4 of the continuous-mode algorithm; the event-triggered simulator of
+    /// issue #4 is not used), and the whole trajectory respects the certified envelope
+    /// ‖z(t)‖ ≤ √(λ_max(W)/λ_min(W)) ‖z(0)‖ e^{−γt}.
+    #[test]
+    fn random_cases_verified_rate_never_exceeds_simulated_decay() {
+        let mut rng = ChaCha8Rng::seed_from_u64(2024);
+        let mut verified_cases = 0;
+        for case in 0..8 {
+            let n = 2 + case % 2;
+            let m = DMatrix::from_fn(n, n, |i, j| {
+                if i == j {
+                    0.8 + rng.random::<f64>()
+                } else {
+                    rng.random::<f64>() - 0.5
+                }
+            });
+            // NE near or on the box boundary in some coordinates
+            let target = DVector::from_fn(n, |_, _| -2.0 + 14.0 * rng.random::<f64>());
+            let b = -(&m * &target);
+            let alpha = 0.05 + 0.5 * rng.random::<f64>();
+            let beta = 0.5 + 2.5 * rng.random::<f64>();
+            let g = ring_with_chords(n);
+            let game = lq_game(&m, &b, 0.0, 10.0);
+            let sys = LqSystem::new(m.clone(), &g, alpha, beta);
+            let cp = CertProblem::new(sys.clone(), WStructure::Star, None, 10.0, k_delta(n));
+            let r = best_rate(&cp, 8).unwrap();
+            let Some(rate) = r.rate else { continue };
+            verified_cases += 1;
+            let ev = r.evidence.unwrap();
+            let envelope = (ev.lambda_max_w_bound / ev.w_margin_proved).sqrt();
+            let (x_star, _) = lq_equilibrium(&game, &m, &b).unwrap();
+            for _ in 0..3 {
+                let x0: Vec<f64> = (0..n).map(|_| 10.0 * rng.random::<f64>()).collect();
+                let y0: Vec<Vec<f64>> = (0..n)
+                    .map(|_| (0..n).map(|_| -5.0 + 20.0 * rng.random::<f64>()).collect())
+                    .collect();
+                let horizon = (30.0 / rate).min(3000.0);
+                let traj =
+                    simulate_continuous(&game, &sys, &b, &x_star, &x0, &y0, horizon, 0.01);
+                let z0 = traj[0].1;
+                for &(t, e) in &traj {
+                    // RK4 error ~1e-9 relative; the floor covers the rounding near zero
+                    let bound = envelope * z0 * (-rate * t).exp() * (1.0 + 1e-6) + 1e-9 * z0;
+                    assert!(e <= bound, "case {case}: ‖z({t})‖ = {e} > envelope {bound}");
+                }
+                if let Some(seen) = observed_rate(&traj, 1e-8 * z0) {
+                    assert!(
+                        rate <= seen + 1e-3,
+                        "case {case}: certified {rate} > simulated {seen}"
+                    );
+                }
+            }
+        }
+        assert!(verified_cases >= 3, "only {verified_cases} of 8 cases certified");
+    }
+}
