@@ -1,0 +1,82 @@
+//! The `certify` command line: exit codes and JSON keys.
+
+use assert_cmd::Command;
+use std::io::Write;
+
+fn cmd() -> Command {
+    Command::cargo_bin("nse-check").unwrap()
+}
+
+#[test]
+fn non_lq_game_exits_2_with_a_clear_message() {
+    let text = std::fs::read_to_string("examples/spectrum_access.toml")
+        .unwrap()
+        .replace("tau = 1.0", "tau = 1.5");
+    let mut f = tempfile::NamedTempFile::new().unwrap();
+    f.write_all(text.as_bytes()).unwrap();
+    let out = cmd()
+        .args(["certify", f.path().to_str().unwrap(), "--mode", "continuous"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("linear-quadratic"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}
+
+#[cfg(not(feature = "sdp"))]
+#[test]
+fn without_the_sdp_feature_certify_exits_2_and_says_how_to_build() {
+    let out = cmd()
+        .args(["certify", "examples/spectrum_access.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--features sdp"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}
+
+#[cfg(feature = "sdp")]
+#[test]
+fn json_report_has_the_documented_keys_and_exit_0_when_verified() {
+    let out = cmd()
+        .args([
+            "certify",
+            "examples/spectrum_access.toml",
+            "--mode",
+            "continuous",
+            "--steps",
+            "4",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in ["mode", "verified", "rate", "sigma_scale_max", "grid", "time_to_epsilon"] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["mode"], "continuous");
+    assert_eq!(v["verified"], true);
+    assert!(v["rate"].as_f64().unwrap() > 0.0);
+    assert!(v["rate_result"]["evidence"]["solver_status"].is_string());
+}
+
+#[cfg(feature = "sdp")]
+#[test]
+fn an_uncertifiable_case_exits_1_and_says_not_verified() {
+    // the example with a large alpha: the slope-1 loop is unstable
+    let text = std::fs::read_to_string("examples/spectrum_access.toml")
+        .unwrap()
+        .replace("alpha = 0.14", "alpha = 5.0");
+    let mut f = tempfile::NamedTempFile::new().unwrap();
+    f.write_all(text.as_bytes()).unwrap();
+    let out = cmd()
+        .args(["certify", f.path().to_str().unwrap(), "--mode", "continuous", "--steps", "2"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("NOT VERIFIED"), "{text}");
+}
