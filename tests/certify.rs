@@ -1,14 +1,15 @@
 //! `nse-check certify` (issue #6). The tests that solve SDPs need `--features sdp`.
 
 use nalgebra::{DMatrix, DVector};
-use nse_check::certify::lmi::{LqSystem, ProjectionModel, WStructure};
 use nse_check::certify::linear::{
-    linear_rate, lq_equilibrium, observed_rate, simulate_continuous, spectral_abscissa,
+    linear_rate, lq_equilibrium, simulate_continuous, spectral_abscissa,
 };
+use nse_check::certify::lmi::LqSystem;
 use nse_check::game::{CostModel, Game, LinearQuadratic};
 use nse_check::network::Digraph;
 
 /// A strongly connected digraph: the ring i hears i−1, plus i hears i+2 for even i.
+#[cfg_attr(not(feature = "sdp"), allow(dead_code))]
 fn ring_with_chords(n: usize) -> Digraph {
     let a = DMatrix::from_fn(n, n, |i, j| {
         let ring = j == (i + n - 1) % n;
@@ -80,6 +81,8 @@ fn spectral_abscissa_of_a_known_matrix() {
 #[cfg(feature = "sdp")]
 mod with_sdp {
     use super::*;
+    use nse_check::certify::linear::observed_rate;
+    use nse_check::certify::lmi::{ProjectionModel, WStructure};
     use nse_check::certify::{best_rate, certify, CertProblem, CertifyMode, CertifyOptions};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -214,8 +217,7 @@ mod with_sdp {
                     .map(|_| (0..n).map(|_| -5.0 + 20.0 * rng.random::<f64>()).collect())
                     .collect();
                 let horizon = (30.0 / rate).min(3000.0);
-                let traj =
-                    simulate_continuous(&game, &sys, &b, &x_star, &x0, &y0, horizon, 0.01);
+                let traj = simulate_continuous(&game, &sys, &b, &x_star, &x0, &y0, horizon, 0.01);
                 let z0 = traj[0].1;
                 for &(t, e) in &traj {
                     // RK4 error ~1e-9 relative; the floor covers the rounding near zero
@@ -230,6 +232,9 @@ mod with_sdp {
                 }
             }
         }
-        assert!(verified_cases >= 3, "only {verified_cases} of 8 cases certified");
+        assert!(
+            verified_cases >= 3,
+            "only {verified_cases} of 8 cases certified"
+        );
     }
 }

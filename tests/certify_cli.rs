@@ -15,7 +15,12 @@ fn non_lq_game_exits_2_with_a_clear_message() {
     let mut f = tempfile::NamedTempFile::new().unwrap();
     f.write_all(text.as_bytes()).unwrap();
     let out = cmd()
-        .args(["certify", f.path().to_str().unwrap(), "--mode", "continuous"])
+        .args([
+            "certify",
+            f.path().to_str().unwrap(),
+            "--mode",
+            "continuous",
+        ])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
@@ -52,9 +57,21 @@ fn json_report_has_the_documented_keys_and_exit_0_when_verified() {
         ])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in ["mode", "verified", "rate", "sigma_scale_max", "grid", "time_to_epsilon"] {
+    for key in [
+        "mode",
+        "verified",
+        "rate",
+        "sigma_scale_max",
+        "grid",
+        "time_to_epsilon",
+    ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
     assert_eq!(v["mode"], "continuous");
@@ -73,7 +90,14 @@ fn an_uncertifiable_case_exits_1_and_says_not_verified() {
     let mut f = tempfile::NamedTempFile::new().unwrap();
     f.write_all(text.as_bytes()).unwrap();
     let out = cmd()
-        .args(["certify", f.path().to_str().unwrap(), "--mode", "continuous", "--steps", "2"])
+        .args([
+            "certify",
+            f.path().to_str().unwrap(),
+            "--mode",
+            "continuous",
+            "--steps",
+            "2",
+        ])
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);

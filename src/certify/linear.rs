@@ -79,6 +79,7 @@ pub fn linear_rate(sys: &LqSystem, slope: &DVector<f64>) -> Option<f64> {
 /// A trajectory of the continuous-mode algorithm: (t, ‖z(t)‖) with
 /// z = (x − x*, y − 1 ⊗ x*), y_ij evolving by (y_dyn) for every i, j (the compact form
 /// (c_y_dyn_et) with ŷ = y, x̂ = x).
+#[allow(clippy::too_many_arguments)] // the trajectory's data, named as in the paper
 pub fn simulate_continuous(
     game: &Game,
     sys: &LqSystem,

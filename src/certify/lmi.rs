@@ -511,7 +511,8 @@ mod tests {
         phi.view_mut((nz, nz), (n, n)).copy_from(&(&lam * -2.0));
         let we = w * &e;
         phi.view_mut((0, nz + n), (nz, ne)).copy_from(&we);
-        phi.view_mut((nz + n, 0), (ne, nz)).copy_from(&we.transpose());
+        phi.view_mut((nz + n, 0), (ne, nz))
+            .copy_from(&we.transpose());
         for i in 0..n {
             for m in 0..n {
                 let row = g.row(i * n + m).into_owned();
@@ -542,13 +543,18 @@ mod tests {
         build_phi(&sys, &vars, 0.25, Some(&ev), &mut sink);
         let (phi, rho) = sink.finish();
         let w = vars.w_matrix(&values);
-        let lambda: Vec<f64> = (0..n).map(|i| values[vars.position(Var::Lambda(i))]).collect();
+        let lambda: Vec<f64> = (0..n)
+            .map(|i| values[vars.position(Var::Lambda(i))])
+            .collect();
         let tau: Vec<f64> = (0..n).map(|i| values[vars.position(Var::Tau(i))]).collect();
         let reference = dense_phi(&sys, &w, &lambda, &tau, &sigma, 0.25);
         let diff = (&phi - &reference).abs().max();
         assert!(diff < 1e-12, "max |Φ − Φ_ref| = {diff}");
         // the rounding bound is small but covers the difference to the reference
-        assert!(rho > 0.0 && rho < 1e-10 && diff <= rho * 10.0, "rho {rho}, diff {diff}");
+        assert!(
+            rho > 0.0 && rho < 1e-10 && diff <= rho * 10.0,
+            "rho {rho}, diff {diff}"
+        );
     }
 
     #[test]

@@ -8,6 +8,9 @@
 //! Then ‖z(t)‖ ≤ √((λ_max(W)‖z(0)‖² + ζ Σδ_i(0)) / λ_min(W)) e^{−γt} along (c_x_dyn_et)–
 //! (c_y_dyn_et) under (ET_law), z = (x − x*, y − 1 ⊗ x*).
 
+// `!(x > 0.0)` on purpose throughout: a NaN must fail every check, never pass one.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod linear;
 pub mod lmi;
 #[cfg(feature = "sdp")]
@@ -17,7 +20,9 @@ pub mod verify;
 use crate::config::Problem;
 use crate::game::PseudoGradient;
 use crate::Error;
-use lmi::{build_phi_with, EventData, Layout, LqSystem, ProjectionModel, Var, Variables, WStructure};
+use lmi::{
+    build_phi_with, EventData, Layout, LqSystem, ProjectionModel, Var, Variables, WStructure,
+};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
@@ -271,7 +276,14 @@ pub fn verify_solution(cp: &CertProblem, x: &[f64], gamma: f64) -> Evidence {
     }
     let dim = cp.layout().dim();
     let mut sink = verify::EvalSink::new(vars, &values, dim);
-    build_phi_with(&cp.sys, vars, gamma, cp.event.as_ref(), cp.projection, &mut sink);
+    build_phi_with(
+        &cp.sys,
+        vars,
+        gamma,
+        cp.event.as_ref(),
+        cp.projection,
+        &mut sink,
+    );
     let (phi, rho) = sink.finish();
     let neg_phi = -phi;
     let lambda_min_neg_phi = verify::lambda_min(&neg_phi);
@@ -434,9 +446,22 @@ fn cert_problem(
 }
 
 /// Verified at γ = 0 (any positive rate) with σ_i·s.
-fn sigma_ok(problem: &Problem, m: &DMatrix<f64>, s: f64, structure: WStructure) -> Result<bool, Error> {
+fn sigma_ok(
+    problem: &Problem,
+    m: &DMatrix<f64>,
+    s: f64,
+    structure: WStructure,
+) -> Result<bool, Error> {
     let alg = &problem.algorithm;
-    let cp = cert_problem(problem, m, alg.alpha, alg.beta, CertifyMode::Event, s, structure);
+    let cp = cert_problem(
+        problem,
+        m,
+        alg.alpha,
+        alg.beta,
+        CertifyMode::Event,
+        s,
+        structure,
+    );
     Ok(attempt(&cp, 0.0)?.verified)
 }
 
@@ -502,7 +527,15 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
         )));
     }
     let alg = &problem.algorithm;
-    let cp = cert_problem(problem, &m, alg.alpha, alg.beta, options.mode, 1.0, options.structure);
+    let cp = cert_problem(
+        problem,
+        &m,
+        alg.alpha,
+        alg.beta,
+        options.mode,
+        1.0,
+        options.structure,
+    );
     let rate_result = best_rate(&cp, options.bisection_steps)?;
     let delta_sum0 = alg.delta0 * n as f64;
     let time_to_epsilon = match (&rate_result.rate, &rate_result.evidence) {
@@ -562,9 +595,10 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
 
 fn compare(problem: &Problem, cp: &CertProblem, m: &DMatrix<f64>, b: &DVector<f64>) -> Comparison {
     let mut notes = Vec::new();
-    let theorem1_admissible = crate::audit::bounds(problem, &crate::audit::BoundsOptions::default())
-        .ok()
-        .map(|r| r.published.admissible);
+    let theorem1_admissible =
+        crate::audit::bounds(problem, &crate::audit::BoundsOptions::default())
+            .ok()
+            .map(|r| r.published.admissible);
     let Some((x_star, residual)) = linear::lq_equilibrium(&problem.game, m, b) else {
         notes.push("no NE computed (M + Mᵀ is not positive definite): no comparison".into());
         return Comparison {

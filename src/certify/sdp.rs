@@ -38,7 +38,11 @@ impl Sink for TripletSink<'_> {
     fn add(&mut self, p: usize, q: usize, var: Var, factors: &[f64]) {
         let (p, q) = (p.min(q), p.max(q));
         let c: f64 = factors.iter().product();
-        let scale = if p == q { 1.0 } else { std::f64::consts::SQRT_2 };
+        let scale = if p == q {
+            1.0
+        } else {
+            std::f64::consts::SQRT_2
+        };
         // s = b − A x = −svec(Φ) − svec(I)  ⇒  A[:, v] = +svec(Φ^v)
         self.rows.push(self.row_offset + svec_index(p, q));
         self.cols.push(self.vars.position(var));
@@ -61,6 +65,11 @@ fn settings() -> Result<clarabel::solver::DefaultSettings<f64>, String> {
     DefaultSettingsBuilder::<f64>::default()
         .verbose(std::env::var_os("NSE_SDP_VERBOSE").is_some())
         .max_iter(200)
+        // the a-posteriori verification, not the solver's tolerance, decides; a normalised
+        // margin of 1 (W ⪰ I, −Φ ⪰ I) leaves room for a loose optimality gap
+        .tol_gap_abs(1e-5)
+        .tol_gap_rel(1e-5)
+        .tol_feas(1e-7)
         .direct_solve_method("faer".to_string())
         .chordal_decomposition_enable(true)
         .chordal_decomposition_merge_method(

@@ -121,7 +121,8 @@ fn cholesky_shift(a: &DMatrix<f64>, rho: f64) -> f64 {
     // tr Ã ≤ (1 + u) tr A for c ≥ 0; the sum above rounds: (1 + γ_n)
     let trace = trace * (1.0 + gamma_k(n + 1));
     // Rump's absolute underflow term, with the smallest normal number for η (larger, safer)
-    let underflow = 4.0 * (n as f64 + 1.0) * (2.0 * (n as f64 + 2.0) + max_diag) * f64::MIN_POSITIVE;
+    let underflow =
+        4.0 * (n as f64 + 1.0) * (2.0 * (n as f64 + 2.0) + max_diag) * f64::MIN_POSITIVE;
     let c = rho + g / (1.0 - g) * trace * (1.0 + u) + u * (max_diag + rho) + underflow;
     // c / (1 − u) covers u·c in the diagonal rounding; (1 + 16u) the arithmetic above
     c / (1.0 - u) * (1.0 + 16.0 * u)

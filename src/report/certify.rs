@@ -121,11 +121,7 @@ pub fn render_certify(r: &CertifyReport) -> String {
             c.x_star_residual.unwrap_or(f64::NAN)
         );
     }
-    let _ = writeln!(
-        out,
-        "  certified rate              {}",
-        fmt_opt(r.rate)
-    );
+    let _ = writeln!(out, "  certified rate              {}", fmt_opt(r.rate));
     let _ = writeln!(
         out,
         "  linearised closed loop      {}   (-spectral abscissa, continuous mode)",
