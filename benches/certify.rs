@@ -12,7 +12,7 @@ use nse_check::game::PseudoGradient;
 use std::path::Path;
 use std::time::Duration;
 
-const STEPS: usize = 10;
+const STEPS: usize = 8;
 
 /// N players, M_ij = q_i (1 + [i = j]) with q_i = 1 + i/10, ring + chords, α = 0.05, β = 3.
 fn generated(n: usize) -> Problem {

@@ -15,6 +15,7 @@ pub mod game;
 pub mod lyapunov;
 pub mod network;
 pub mod report;
+pub mod sim;
 pub mod theorem;
 
 use thiserror::Error;
@@ -26,6 +27,12 @@ pub enum Error {
     Config(#[from] config::ConfigError),
     #[error(transparent)]
     Lyapunov(#[from] lyapunov::LyapunovError),
+    #[error(transparent)]
+    Simulation(#[from] sim::SimError),
+    #[error("Nash equilibrium: {0}")]
+    Equilibrium(#[from] equilibrium::EquilibriumError),
+    #[error("{0}")]
+    Argument(String),
     #[error("computation failed: {0}")]
     Computation(String),
     /// A request this build or this input cannot serve (e.g. `certify` without the `sdp`

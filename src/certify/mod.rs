@@ -66,7 +66,7 @@ impl Default for CertifyOptions {
             mode: CertifyMode::Event,
             grid: false,
             structure: WStructure::Star,
-            bisection_steps: 10,
+            bisection_steps: 8,
             epsilon: 1e-3,
             sigma_scale: true,
         }
@@ -137,8 +137,15 @@ pub struct Comparison {
     /// −(spectral abscissa) of the continuous-mode closed loop linearised at the NE.
     pub linearised_rate: Option<f64>,
     /// Decay rate of ‖z‖ fitted on a simulation of the continuous-mode algorithm from the
-    /// file's x0, y0 (own RK4).
+    /// file's x0, y0 over a horizon long enough for the asymptotic rate (own RK4).
     pub simulated_continuous_rate: Option<f64>,
+    /// `nse-check simulate`'s fitted rate of ‖x − x*‖ over the file's horizon, law
+    /// `continuous` (1 run).
+    pub simulator_rate_continuous_law: Option<f64>,
+    /// The same with the file's trigger law (mean of the log over 10 runs).
+    pub simulator_rate_configured_law: Option<f64>,
+    /// The file's trigger law.
+    pub simulator_configured_law: Option<&'static str>,
     /// Theorem 1 as published covers the configured parameters.
     pub theorem1_admissible: Option<bool>,
     pub notes: Vec<String>,
@@ -403,11 +410,17 @@ pub fn best_rate(cp: &CertProblem, steps: usize) -> Result<RateResult, Error> {
 
 /// Time after which ‖z(t)‖ ≤ ε for ‖z(0)‖ = 1, from the verified bounds
 /// λ_min(W) ≥ w_margin, λ_max(W) ≤ ‖W‖_F and V(0) ≤ λ_max(W) + ζ Σ δ_i(0).
-fn time_to_epsilon(ev: &Evidence, rate: f64, eps: f64, delta_sum0: f64) -> Option<f64> {
+fn time_to_epsilon(ev: &Evidence, rate: f64, eps: f64, delta_sum0: f64, eta: f64) -> Option<f64> {
     if !(rate > 0.0) || !(ev.w_margin_proved > 0.0) {
         return None;
     }
-    let v0 = ev.lambda_max_w_bound + ev.zeta.unwrap_or(0.0) * delta_sum0;
+    // ζ at the reported rate: max τ_i K_i / (η − 2·rate) = ζ(γ)·(η − 2γ)/(η − 2·rate)
+    let zeta = match ev.zeta {
+        Some(z) if 2.0 * rate < eta => z * (eta - 2.0 * ev.gamma) / (eta - 2.0 * rate),
+        Some(_) => return None,
+        None => 0.0,
+    };
+    let v0 = ev.lambda_max_w_bound + zeta * delta_sum0;
     let t = ((1.0 / eps).ln() + 0.5 * (v0 / ev.w_margin_proved).ln()) / rate;
     Some(t.max(0.0))
 }
@@ -539,7 +552,7 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
     let rate_result = best_rate(&cp, options.bisection_steps)?;
     let delta_sum0 = alg.delta0 * n as f64;
     let time_to_epsilon = match (&rate_result.rate, &rate_result.evidence) {
-        (Some(r), Some(ev)) => time_to_epsilon(ev, *r, options.epsilon, delta_sum0),
+        (Some(r), Some(ev)) => time_to_epsilon(ev, *r, options.epsilon, delta_sum0, alg.eta),
         _ => None,
     };
     let (sigma_scale_max, sigma_configured_certified) =
@@ -599,13 +612,21 @@ fn compare(problem: &Problem, cp: &CertProblem, m: &DMatrix<f64>, b: &DVector<f6
         crate::audit::bounds(problem, &crate::audit::BoundsOptions::default())
             .ok()
             .map(|r| r.published.admissible);
-    let Some((x_star, residual)) = linear::lq_equilibrium(&problem.game, m, b) else {
+    // x* from the project's VI solver (`nse-check ne`), else the LQ projected iteration
+    let solved = crate::equilibrium::solve(&problem.game)
+        .ok()
+        .map(|e| (DVector::from_vec(e.x), e.residual))
+        .or_else(|| linear::lq_equilibrium(&problem.game, m, b));
+    let Some((x_star, residual)) = solved else {
         notes.push("no NE computed (M + Mᵀ is not positive definite): no comparison".into());
         return Comparison {
             x_star: None,
             x_star_residual: None,
             linearised_rate: None,
             simulated_continuous_rate: None,
+            simulator_rate_continuous_law: None,
+            simulator_rate_configured_law: None,
+            simulator_configured_law: None,
             theorem1_admissible,
             notes,
         };
@@ -639,14 +660,39 @@ fn compare(problem: &Problem, cp: &CertProblem, m: &DMatrix<f64>, b: &DVector<f6
     });
     if let Some(h) = horizon {
         notes.push(format!(
-            "simulated: the continuous-mode ODE (x_dyn), (y_dyn) from the file's x0, y0 over [0, {h:.0}] (own RK4), decay of ||z|| fitted on the second half; the event-triggered simulator (issue #4) is not on main yet"
+            "simulated (continuous): the ODE (x_dyn), (y_dyn) from the file's x0, y0 over [0, {h:.0}] (own RK4), decay of ||z|| fitted on the second half"
         ));
+    }
+    let (mut sim_cont, mut sim_conf, mut sim_law) = (None, None, None);
+    if let Some(s) = &problem.simulation {
+        let theorem = crate::sim::published_theorem(problem);
+        if let Ok(theorem) = theorem {
+            let run = |law: crate::config::TriggerKind, runs: usize| {
+                let opts = crate::sim::SimOptions {
+                    runs: Some(runs),
+                    ..Default::default()
+                };
+                crate::sim::simulate(problem, Some(law), &x_star, &theorem, &opts)
+                    .ok()
+                    .and_then(|(r, _)| r.rate)
+            };
+            sim_cont = run(crate::config::TriggerKind::Continuous, 1);
+            sim_conf = run(s.trigger, 10);
+            sim_law = Some(s.trigger.name());
+            notes.push(format!(
+                "simulator (nse-check simulate): decay of ||x - x*|| fitted over the file's horizon [0, {:.0}], which on slow cases still contains the saturated transient",
+                s.horizon
+            ));
+        }
     }
     Comparison {
         x_star: Some(x_star.iter().cloned().collect()),
         x_star_residual: Some(residual),
         linearised_rate,
         simulated_continuous_rate,
+        simulator_rate_continuous_law: sim_cont,
+        simulator_rate_configured_law: sim_conf,
+        simulator_configured_law: sim_law,
         theorem1_admissible,
         notes,
     }

@@ -204,7 +204,7 @@ impl Problem {
                 .map(|s| line_of(text, s.start))
                 .or_else(|| locator.line(&key));
             ConfigError::Invalid {
-                key: if key == "." { "game.toml".into() } else { key },
+                key: if key == "." { "top level".into() } else { key },
                 line,
                 message: inner.message().trim().to_string(),
             }
@@ -407,12 +407,24 @@ fn validate(raw: RawFile) -> Check<Problem> {
     let n = player_count(&raw)?;
     let game = validate_game(&raw.game, n)?;
     let network = validate_graph(&raw.graph, n)?;
-    let algorithm = validate_algorithm(&raw.algorithm, &network, n)?;
+    let mut algorithm = validate_algorithm(&raw.algorithm, &network, n)?;
     let simulation = raw
         .simulation
         .as_ref()
-        .map(|s| validate_simulation(s, &game, n))
+        .map(|s| {
+            let explicit_period = raw.algorithm.periodic.as_ref().and_then(|p| p.period);
+            validate_simulation(s, &game, explicit_period, n)
+        })
         .transpose()?;
+    // the default period of the periodic law is 0.1, or one check when checks are slower
+    let period_given = raw
+        .algorithm
+        .periodic
+        .as_ref()
+        .is_some_and(|p| p.period.is_some());
+    if let (false, Some(s)) = (period_given, simulation.as_ref()) {
+        algorithm.period = algorithm.period.max(s.check_period);
+    }
     Ok(Problem {
         game,
         network,
@@ -748,6 +760,34 @@ fn validate_algorithm(raw: &RawAlgorithm, g: &Digraph, n: usize) -> Check<Algori
             delta0,
         )?,
     };
+    // Yi et al. (2018): λ_i ∈ [0, 1] (here (0, 1], λ_i = 0 would leave χ_i undriven) and
+    // θ_i > (1 − λ_i)/θ_i with the decay rate θ_i
+    for i in 0..n {
+        let key = |name: &str| match dynamic.and_then(|d| match name {
+            "lambda" => d.lambda.as_ref(),
+            _ => d.theta.as_ref(),
+        }) {
+            Some(v) if v.list_len().is_some() => format!("algorithm.dynamic.{name}[{i}]"),
+            _ => format!("algorithm.dynamic.{name}"),
+        };
+        let (theta, lambda) = (dynamic_law.theta[i], dynamic_law.lambda[i]);
+        if lambda > 1.0 {
+            return Err(invalid(
+                key("lambda"),
+                format!("λ_{} = {lambda} must lie in (0, 1] (Yi et al. 2018)", i + 1),
+            ));
+        }
+        if theta * theta <= 1.0 - lambda {
+            return Err(invalid(
+                key("theta"),
+                format!(
+                    "θ_{} = {theta} must satisfy θ² > 1 − λ = {} (Yi et al. 2018: θ > (1 − λ)/θ)",
+                    i + 1,
+                    1.0 - lambda
+                ),
+            ));
+        }
+    }
     let period = positive(
         "algorithm.periodic.period",
         raw.periodic.as_ref().and_then(|p| p.period).unwrap_or(0.1),
@@ -769,7 +809,12 @@ fn validate_algorithm(raw: &RawAlgorithm, g: &Digraph, n: usize) -> Check<Algori
     })
 }
 
-fn validate_simulation(raw: &RawSimulation, game: &Game, n: usize) -> Check<Simulation> {
+fn validate_simulation(
+    raw: &RawSimulation,
+    game: &Game,
+    explicit_period: Option<f64>,
+    n: usize,
+) -> Check<Simulation> {
     let x0 = per_player("simulation.x0", &raw.x0, n)?;
     for i in 0..n {
         if x0[i] < game.lower[i] || x0[i] > game.upper[i] {
@@ -831,6 +876,14 @@ fn validate_simulation(raw: &RawSimulation, game: &Game, n: usize) -> Check<Simu
         return Err(invalid(
             "simulation.check_period",
             format!("check_period {check_period} exceeds horizon {horizon}"),
+        ));
+    }
+    if let Some(period) = explicit_period.filter(|&p| p < check_period * (1.0 - 1e-9)) {
+        return Err(invalid(
+            "algorithm.periodic.period",
+            format!(
+                "period {period} is shorter than simulation.check_period {check_period}: events are only checked every check_period"
+            ),
         ));
     }
     let runs = raw.runs.unwrap_or(100);

@@ -132,6 +132,19 @@ pub fn render_certify(r: &CertifyReport) -> String {
         "  simulated (continuous)      {}   (fitted decay of ||z||)",
         fmt_opt(c.simulated_continuous_rate)
     );
+    let _ = writeln!(
+        out,
+        "  simulator, law continuous   {}   (nse-check simulate, ||x - x*||, file's horizon)",
+        fmt_opt(c.simulator_rate_continuous_law)
+    );
+    if let Some(law) = c.simulator_configured_law {
+        let _ = writeln!(
+            out,
+            "  simulator, law {:<12} {}   (10 runs)",
+            law,
+            fmt_opt(c.simulator_rate_configured_law)
+        );
+    }
     if let Some(t) = c.theorem1_admissible {
         let _ = writeln!(
             out,

@@ -2,9 +2,13 @@
 
 mod bounds;
 mod certify;
+mod ne;
+mod simulate;
 
 pub use bounds::render_bounds;
 pub use certify::render_certify;
+pub use ne::render_ne;
+pub use simulate::{render_compare, render_simulate};
 
 use serde::Serialize;
 
