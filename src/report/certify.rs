@@ -173,7 +173,7 @@ pub fn render_certify(r: &CertifyReport) -> String {
                 let _ = write!(
                     out,
                     " {:>10}",
-                    cell.rate.map(|v| format!("{v:.4}")).unwrap_or("-".into())
+                    cell.rate.map(|v| format!("{v:.4e}")).unwrap_or("-".into())
                 );
             }
             let _ = writeln!(out);
