@@ -65,10 +65,10 @@ impl<'a> EvalSink<'a> {
                 m[(p, q)] = self.value[k];
                 m[(q, p)] = self.value[k];
                 if self.terms[k] > 0 {
-                    // error bound of the entry; Σ|terms| itself was summed in floating point,
-                    // (1 + γ) covers that
+                    // error bound of the entry; Σ|terms| was itself formed and summed in
+                    // floating point from rounded products: (1 + γ)² covers both
                     let g = gamma_k(self.terms[k] as usize + 3 * self.max_factors + 2);
-                    let e = g * (1.0 + g) * self.abs[k];
+                    let e = g * (1.0 + g) * (1.0 + g) * self.abs[k];
                     frob2 += if p == q { e * e } else { 2.0 * e * e };
                 }
             }
