@@ -1,10 +1,12 @@
 //! Rendering of reports: readable text tables; JSON is the serde form of the same types.
 
 mod bounds;
+mod certify;
 mod ne;
 mod simulate;
 
 pub use bounds::render_bounds;
+pub use certify::render_certify;
 pub use ne::render_ne;
 pub use simulate::{render_compare, render_simulate};
 
