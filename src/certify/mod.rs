@@ -665,7 +665,7 @@ fn compare(problem: &Problem, cp: &CertProblem, m: &DMatrix<f64>, b: &DVector<f6
     }
     let (mut sim_cont, mut sim_conf, mut sim_law) = (None, None, None);
     if let Some(s) = &problem.simulation {
-        let theorem = crate::sim::published_theorem(problem);
+        let theorem = crate::sim::theorems(problem);
         if let Ok(theorem) = theorem {
             let run = |law: crate::config::TriggerKind, runs: usize| {
                 let opts = crate::sim::SimOptions {
