@@ -198,17 +198,32 @@ pub fn simulate(
     let kind = law.unwrap_or(sim.trigger);
     let setup = setup(problem, x_star, theorems, options.own_estimate)?;
     let runs = options.runs.unwrap_or(sim.runs);
+    Ok(run_law(
+        problem, &setup, kind, runs, sim.seed, theorems, options,
+    ))
+}
+
+/// The Monte Carlo runs of one law and their report.
+fn run_law(
+    problem: &Problem,
+    setup: &RunSetup,
+    kind: TriggerKind,
+    runs: usize,
+    seed: u64,
+    theorems: &Theorems,
+    options: &SimOptions,
+) -> (SimReport, Vec<RunOutput>) {
     let outputs = monte_carlo(
         problem,
-        &setup,
+        setup,
         kind,
         runs,
-        sim.seed,
+        seed,
         options.progress,
         options.record_trajectory,
     );
-    let report = metrics::summarise(problem, &setup, kind, &outputs, theorems, options);
-    Ok((report, outputs))
+    let report = metrics::summarise(problem, setup, kind, &outputs, theorems, options);
+    (report, outputs)
 }
 
 /// `nse-check compare`: every law in `laws` on the same game, σ_i, δ_i, initial state and seeds.
@@ -226,18 +241,8 @@ pub fn compare(
     let mut reports = Vec::new();
     let mut all = Vec::new();
     for &kind in laws {
-        let outputs = monte_carlo(
-            problem,
-            &setup,
-            kind,
-            runs,
-            sim.seed,
-            options.progress,
-            options.record_trajectory,
-        );
-        reports.push(metrics::summarise(
-            problem, &setup, kind, &outputs, theorems, options,
-        ));
+        let (report, outputs) = run_law(problem, &setup, kind, runs, sim.seed, theorems, options);
+        reports.push(report);
         all.push(outputs);
     }
     Ok((metrics::compare_report(problem, reports), all))
