@@ -2,18 +2,7 @@
 
 mod common;
 
-use assert_cmd::Command;
-use std::io::Write;
-
-fn nse() -> Command {
-    Command::cargo_bin("nse-check").unwrap()
-}
-
-fn write_file(text: &str) -> tempfile::NamedTempFile {
-    let mut f = tempfile::NamedTempFile::new().unwrap();
-    f.write_all(text.as_bytes()).unwrap();
-    f
-}
+use common::{mutate, nse, write_file};
 
 /// Runs `bounds` on `text` and returns (exit code, stderr).
 fn bounds_on(text: &str) -> (i32, String) {
@@ -25,22 +14,9 @@ fn bounds_on(text: &str) -> (i32, String) {
     )
 }
 
-/// The two-player file with `from` replaced by `to` (which must occur).
-fn mutate(from: &str, to: &str) -> String {
-    assert!(
-        common::TWO_PLAYER.contains(from),
-        "{from:?} not in the base file"
-    );
-    common::TWO_PLAYER.replacen(from, to, 1)
-}
-
 /// Bad input: exit 2, exactly one line on stderr naming `needle`, no panic.
 fn assert_rejected(text: &str, needle: &str) {
-    let (code, err) = bounds_on(text);
-    assert_eq!(code, 2, "stderr: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(err.contains(needle), "{err:?} does not mention {needle:?}");
+    common::assert_cli_rejected("bounds", text, &[], needle);
 }
 
 #[test]

@@ -3,36 +3,9 @@
 
 mod common;
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 use nse_check::lyapunov::{lemma1, lemma1_with_blocks, PStrategy};
-use nse_check::network::Digraph;
 use proptest::prelude::*;
-
-/// H = L ⊗ I_N + B_0, B_0 = diag(a_11, …, a_1N, a_21, …, a_NN), index (i, j) ↦ i N + j.
-fn full_h(g: &Digraph) -> DMatrix<f64> {
-    let n = g.players();
-    let l = g.laplacian();
-    let mut h = l.kronecker(&DMatrix::<f64>::identity(n, n));
-    for i in 0..n {
-        for j in 0..n {
-            h[(i * n + j, i * n + j)] += g.weight(i, j);
-        }
-    }
-    h
-}
-
-/// Solves Hᵀ P + P H = I through vec: (I ⊗ Hᵀ + Hᵀ ⊗ I) vec(P) = vec(I).
-fn dense_lyapunov(h: &DMatrix<f64>) -> DMatrix<f64> {
-    let m = h.nrows();
-    let eye = DMatrix::<f64>::identity(m, m);
-    let k = eye.kronecker(&h.transpose()) + h.transpose().kronecker(&eye);
-    let rhs = DVector::from_column_slice(DMatrix::<f64>::identity(m, m).as_slice());
-    let x = k
-        .lu()
-        .solve(&rhs)
-        .expect("non-singular for a strongly connected graph");
-    DMatrix::from_column_slice(m, m, x.as_slice())
-}
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
@@ -40,7 +13,7 @@ proptest! {
     #[test]
     fn block_solution_equals_the_dense_kronecker_solve(n in 2usize..=5, seed in any::<u64>(), density in 0.0f64..0.7) {
         let g = common::strongly_connected_digraph(n, density, seed);
-        let dense = dense_lyapunov(&full_h(&g));
+        let dense = common::kronecker_lyapunov(&common::dense_h(&g), &DMatrix::identity(g.players().pow(2), g.players().pow(2)));
         let (summary, blocks) = lemma1_with_blocks(&g, PStrategy::Lyap).unwrap();
         // block j holds the entries (i, j) and (k, j) of P: P[(iN + j), (kN + j)] = P_j[i, k],
         // and P vanishes between different estimated players
@@ -61,7 +34,7 @@ proptest! {
         prop_assert!((summary.lambda_max_p - lmax).abs() <= 1e-9 * lmax);
         prop_assert!(summary.relative_residual <= 1e-10);
         // ‖PH‖ of the full matrices equals the block maximum
-        let ph = &dense * full_h(&g);
+        let ph = &dense * common::dense_h(&g);
         let norm_ph = nse_check::network::spectral_norm(&ph);
         prop_assert!((summary.norm_ph - norm_ph).abs() <= 1e-9 * norm_ph);
     }

@@ -88,31 +88,6 @@ fn min_real_eigenvalue_of_blocks(g: &Digraph) -> f64 {
     min
 }
 
-/// The N²×N² matrix H = L ⊗ I_N + B_0 in the paper's (i-major) order, assembled densely.
-fn dense_h(g: &Digraph) -> DMatrix<f64> {
-    let n = g.players();
-    let l = g.laplacian();
-    let mut h = l.kronecker(&DMatrix::<f64>::identity(n, n));
-    for i in 0..n {
-        for j in 0..n {
-            h[(i * n + j, i * n + j)] += g.weight(i, j);
-        }
-    }
-    h
-}
-
-/// The dense Kronecker solve of Aᵀ X + X A = C: (I ⊗ Aᵀ + Aᵀ ⊗ I) vec X = vec C.
-fn kronecker_lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> {
-    let n = a.nrows();
-    let eye = DMatrix::<f64>::identity(n, n);
-    let k = eye.kronecker(&a.transpose()) + a.transpose().kronecker(&eye);
-    let x = k
-        .lu()
-        .solve(&DVector::from_column_slice(c.as_slice()))
-        .expect("non-singular Lyapunov operator");
-    DMatrix::from_column_slice(n, n, x.as_slice())
-}
-
 /// blkdiag(P_j) as a dense N²×N² matrix in the paper's (i-major) order.
 fn dense_p(blocks: &[DMatrix<f64>]) -> DMatrix<f64> {
     let n = blocks.len();
@@ -155,7 +130,7 @@ proptest! {
         prop_assert_eq!(min_re > 1e-9, sc, "min Re λ(H_j) = {:e}", min_re);
         prop_assert_eq!(is_nonsingular_m_matrix(&g), sc);
         // the dense N²×N² H, reordered by estimated player, is exactly blkdiag(H_j)
-        let h = dense_h(&g);
+        let h = common::dense_h(&g);
         for r in 0..n * n {
             for c in 0..n * n {
                 let (i, j, k, l) = (r / n, r % n, c / n, c % n);
@@ -180,13 +155,13 @@ proptest! {
         for (j, p) in blocks.iter().enumerate() {
             prop_assert!(p.clone().symmetric_eigenvalues().min() > 0.0);
             {
-                let k = kronecker_lyapunov(&g.estimate_block(j), &eye);
+                let k = common::kronecker_lyapunov(&g.estimate_block(j), &eye);
                 prop_assert!((&k - p).norm() <= 1e-10 * k.norm(), "block {}", j);
             }
         }
         if n <= 5 {
-            let h = dense_h(&inst_graph);
-            let full = kronecker_lyapunov(&h, &DMatrix::identity(n * n, n * n));
+            let h = common::dense_h(&inst_graph);
+            let full = common::kronecker_lyapunov(&h, &DMatrix::identity(n * n, n * n));
             let p = dense_p(&blocks);
             prop_assert!((&full - &p).norm() <= 1e-10 * full.norm());
             // and the block numbers are those of the dense pair

@@ -3,38 +3,11 @@
 
 mod common;
 
-use assert_cmd::Command;
-use std::io::Write;
-
-fn nse() -> Command {
-    Command::cargo_bin("nse-check").unwrap()
-}
-
-fn write_file(text: &str) -> tempfile::NamedTempFile {
-    let mut f = tempfile::NamedTempFile::new().unwrap();
-    f.write_all(text.as_bytes()).unwrap();
-    f
-}
-
-fn mutate(from: &str, to: &str) -> String {
-    assert!(common::TWO_PLAYER.contains(from), "{from:?}");
-    common::TWO_PLAYER.replacen(from, to, 1)
-}
+use common::{mutate, nse, write_file};
 
 /// `simulate` on `text` with `args`: exit 2, one line on stderr naming `needle`.
 fn assert_rejected_with(text: &str, args: &[&str], needle: &str) {
-    let f = write_file(text);
-    let out = nse()
-        .arg("simulate")
-        .arg(f.path())
-        .args(args)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(err.contains(needle), "{err:?} does not mention {needle:?}");
+    common::assert_cli_rejected("simulate", text, args, needle);
 }
 
 fn assert_rejected(text: &str, needle: &str) {

@@ -867,3 +867,65 @@ trigger = "stochastic"
         y0 = y_rows.join(", "),
     )
 }
+
+/// The N²×N² matrix H = L ⊗ I_N + B_0 in the paper's (i-major) order, assembled densely:
+/// index (i, j) ↦ i N + j, B_0 = diag(a_11, …, a_1N, a_21, …, a_NN).
+pub fn dense_h(g: &Digraph) -> DMatrix<f64> {
+    let n = g.players();
+    let l = g.laplacian();
+    let mut h = l.kronecker(&DMatrix::<f64>::identity(n, n));
+    for i in 0..n {
+        for j in 0..n {
+            h[(i * n + j, i * n + j)] += g.weight(i, j);
+        }
+    }
+    h
+}
+
+/// The dense Kronecker solve of Aᵀ X + X A = C: (I ⊗ Aᵀ + Aᵀ ⊗ I) vec X = vec C.
+pub fn kronecker_lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = a.nrows();
+    let eye = DMatrix::<f64>::identity(n, n);
+    let k = eye.kronecker(&a.transpose()) + a.transpose().kronecker(&eye);
+    let x = k
+        .lu()
+        .solve(&DVector::from_column_slice(c.as_slice()))
+        .expect("non-singular Lyapunov operator");
+    DMatrix::from_column_slice(n, n, x.as_slice())
+}
+
+/// The `nse-check` binary.
+pub fn nse() -> assert_cmd::Command {
+    assert_cmd::Command::cargo_bin("nse-check").expect("the binary is built")
+}
+
+/// A temporary file holding `text`.
+pub fn write_file(text: &str) -> tempfile::NamedTempFile {
+    use std::io::Write;
+    let mut f = tempfile::NamedTempFile::new().expect("a temporary file");
+    f.write_all(text.as_bytes()).expect("written");
+    f
+}
+
+/// [`TWO_PLAYER`] with `from` replaced by `to` (which must occur).
+pub fn mutate(from: &str, to: &str) -> String {
+    assert!(TWO_PLAYER.contains(from), "{from:?} not in the base file");
+    TWO_PLAYER.replacen(from, to, 1)
+}
+
+/// `nse-check <command> <file with text> <args>` is refused as bad input: exit 2, exactly one
+/// line on stderr naming `needle`, no panic.
+pub fn assert_cli_rejected(command: &str, text: &str, args: &[&str], needle: &str) {
+    let f = write_file(text);
+    let out = nse()
+        .arg(command)
+        .arg(f.path())
+        .args(args)
+        .output()
+        .expect("runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(err.contains(needle), "{err:?} does not mention {needle:?}");
+}
