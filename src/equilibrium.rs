@@ -9,6 +9,12 @@
 //! free set Clarabel identified, kept only if it lowers the natural residual) takes the answer to
 //! full precision.
 //!
+//! **Large boxes** (N ≥ [`DENSE_FROM`] players, finite bounds): the same complementarity system
+//! is solved by the dense interior-point method of [`dense_ipm`], whose Newton system is the
+//! N×N matrix M + D factored by a blocked LU; Clarabel's sparse KKT factorisation cannot exploit
+//! that density (see [`dense_ipm`]). The answer is polished and checked the same way, and
+//! Clarabel is the fallback if the dense method does not reach the residual tolerance.
+//!
 //! **Nonlinear F**: Josephy–Newton. At x_k, F is linearised to J(x_k)(x − x_k) + F(x_k), that
 //! affine VI is solved as above, and the step is accepted by backtracking on the natural
 //! residual r(x) = ‖x − P_𝒳(x − F(x))‖.
@@ -26,10 +32,34 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use thiserror::Error;
 
+mod dense_ipm;
+
+/// From this many players on, a box-constrained affine VI goes to the dense interior-point
+/// method (measured with `cargo bench --bench equilibrium`: at N = 100 Clarabel takes 25 ms, at
+/// N = 500 2.7 s against the dense method's fraction of a second).
+pub const DENSE_FROM: usize = 150;
+
+/// Which solver handles an affine VI on a box.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ViSolver {
+    /// Clarabel below [`DENSE_FROM`] players, the dense interior-point method from there on,
+    /// with Clarabel as its fallback.
+    #[default]
+    Auto,
+    /// Clarabel's QP (module doc) at every size.
+    Clarabel,
+    /// The dense interior-point method at every size (an error if it fails).
+    DenseIpm,
+}
+
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum EquilibriumError {
-    #[error("Clarabel did not solve the VI: status {status} after {iterations} iterations")]
-    Solver { status: String, iterations: u32 },
+    #[error("{solver} did not solve the VI: status {status} after {iterations} iterations")]
+    Solver {
+        solver: &'static str,
+        status: String,
+        iterations: u32,
+    },
     #[error("Clarabel rejected the problem: {0}")]
     Setup(String),
     #[error("the linearised game at x_k has an indefinite symmetric part (λ_min = {lambda_min:.3e}): the QP is not convex")]
@@ -84,9 +114,11 @@ pub struct Equilibrium {
     pub certified: bool,
     /// Why the answer is not certified (empty when it is).
     pub uncertified_reason: Option<String>,
-    /// Clarabel's status of the last solve.
+    /// The affine VI solver of the last solve: `clarabel` or `dense_ipm`.
+    pub solver: &'static str,
+    /// That solver's status (Clarabel's `SolverStatus`, or the dense method's).
     pub status: String,
-    /// Clarabel's interior-point iterations, summed over every solve.
+    /// Interior-point iterations, summed over every solve.
     pub iterations: u32,
     /// Josephy–Newton iterations (0 for an affine F).
     pub newton_iterations: usize,
@@ -97,14 +129,15 @@ pub struct Equilibrium {
     /// μ and L used by the error bound.
     pub mu: f64,
     pub lipschitz: f64,
-    /// `clarabel_qp` (affine F) or `josephy_newton`.
+    /// `clarabel_qp` or `dense_ipm` (affine F), or `josephy_newton`.
     pub method: &'static str,
 }
 
 /// Result of one affine VI solve.
 struct AffineSolution {
     x: DVector<f64>,
-    status: SolverStatus,
+    solver: &'static str,
+    status: String,
     iterations: u32,
 }
 
@@ -112,27 +145,109 @@ fn status_name(s: SolverStatus) -> String {
     format!("{s:?}")
 }
 
-/// Solves VI(𝒳, x ↦ M x + b) with Clarabel (module doc), then polishes on the active set.
-/// `polish_box` gives the box for the active-set polish (`None` for a general polyhedron).
-fn solve_affine_vi(
-    m: &DMatrix<f64>,
-    b: &DVector<f64>,
-    set: &Polyhedron,
-    polish_box: Option<(&DVector<f64>, &DVector<f64>)>,
-) -> Result<AffineSolution, EquilibriumError> {
-    let n = m.nrows();
-    let k = set.a.nrows();
+/// Refuses an affine F whose symmetric part is not ⪰ 0 (to −1e-12‖sym(M)‖_F): a Cholesky
+/// factorisation of sym(M) + 1e-12‖sym(M)‖_F I decides, and only a failure pays for the
+/// eigenvalues that the error reports.
+fn check_monotone(m: &DMatrix<f64>) -> Result<DMatrix<f64>, EquilibriumError> {
     let sym = (m + m.transpose()) * 0.5;
+    let scale = sym.norm().max(1.0);
+    let shifted = &sym + DMatrix::identity(m.nrows(), m.nrows()) * (1e-12 * scale);
+    if shifted.cholesky().is_some() {
+        return Ok(sym);
+    }
     let lambda_min = sym
         .clone()
         .symmetric_eigenvalues()
         .iter()
         .cloned()
         .fold(f64::INFINITY, f64::min);
-    let scale = sym.norm().max(1.0);
     if lambda_min < -1e-12 * scale {
         return Err(EquilibriumError::NotMonotone { lambda_min });
     }
+    Ok(sym)
+}
+
+/// Solves VI(𝒳, x ↦ M x + b) (module doc), then polishes on the active set. `polish_box` is
+/// the box when 𝒳 is one (`None` for a general polyhedron, which always goes to Clarabel).
+fn solve_affine_vi(
+    m: &DMatrix<f64>,
+    b: &DVector<f64>,
+    set: &Polyhedron,
+    polish_box: Option<(&DVector<f64>, &DVector<f64>)>,
+    choice: ViSolver,
+) -> Result<AffineSolution, EquilibriumError> {
+    let sym = check_monotone(m)?;
+    if let Some((lower, upper)) = polish_box {
+        let proper = (0..lower.len())
+            .all(|i| lower[i].is_finite() && upper[i].is_finite() && lower[i] < upper[i]);
+        let dense = match choice {
+            ViSolver::Auto => proper && m.nrows() >= DENSE_FROM,
+            ViSolver::Clarabel => false,
+            ViSolver::DenseIpm => true,
+        };
+        if dense {
+            match solve_dense(m, b, lower, upper, proper) {
+                Ok(s) => return Ok(s),
+                Err(e) if choice == ViSolver::DenseIpm => return Err(e),
+                Err(_) => {} // Clarabel below
+            }
+        }
+    }
+    solve_with_clarabel(m, &sym, b, set, polish_box)
+}
+
+/// The dense interior-point path: accepted when, after the polish, the natural residual is at
+/// most 1e-9 of the problem's scale.
+fn solve_dense(
+    m: &DMatrix<f64>,
+    b: &DVector<f64>,
+    lower: &DVector<f64>,
+    upper: &DVector<f64>,
+    proper: bool,
+) -> Result<AffineSolution, EquilibriumError> {
+    let failed = |status: String, iterations| EquilibriumError::Solver {
+        solver: "the dense interior-point method",
+        status,
+        iterations,
+    };
+    if !proper {
+        return Err(failed(
+            "needs finite bounds with lower < upper for every player".into(),
+            0,
+        ));
+    }
+    let r = dense_ipm::solve_box_vi(m, b, lower, upper, 1e-10);
+    let status = format!("{:?}", r.status);
+    if r.status != dense_ipm::IpmStatus::Solved {
+        return Err(failed(status, r.iterations));
+    }
+    let x = polish_on_active_set(m, b, lower, upper, r.x);
+    let scale = (m * (lower + upper) * 0.5 + b).amax().max(1.0);
+    let residual = affine_residual(m, b, lower, upper, &x);
+    if residual.is_nan() || residual > 1e-9 * scale {
+        return Err(failed(
+            format!("natural residual {residual:.3e} after the polish"),
+            r.iterations,
+        ));
+    }
+    Ok(AffineSolution {
+        x,
+        solver: "dense_ipm",
+        status,
+        iterations: r.iterations,
+    })
+}
+
+/// Clarabel on the QP of the module doc; `sym` = sym(M).
+fn solve_with_clarabel(
+    m: &DMatrix<f64>,
+    sym: &DMatrix<f64>,
+    b: &DVector<f64>,
+    set: &Polyhedron,
+    polish_box: Option<(&DVector<f64>, &DVector<f64>)>,
+) -> Result<AffineSolution, EquilibriumError> {
+    let n = m.nrows();
+    let k = set.a.nrows();
     // variables z = (x, λ) ∈ ℝ^{n+k}; objective ½ zᵀ P z + qᵀ z with P = diag(2 sym(M), 0)
     let mut pi = Vec::new();
     let mut pj = Vec::new();
@@ -202,6 +317,7 @@ fn solve_affine_vi(
     let iterations = solver.solution.iterations;
     if status != SolverStatus::Solved {
         return Err(EquilibriumError::Solver {
+            solver: "Clarabel",
             status: status_name(status),
             iterations,
         });
@@ -213,7 +329,8 @@ fn solve_affine_vi(
     }
     Ok(AffineSolution {
         x,
-        status,
+        solver: "clarabel",
+        status: status_name(status),
         iterations,
     })
 }
@@ -314,20 +431,34 @@ fn polish_on_active_set(
     best
 }
 
-/// Finds and certifies the Nash equilibrium of `game`.
+/// Finds and certifies the Nash equilibrium of `game` ([`ViSolver::Auto`]).
 pub fn solve(game: &Game) -> Result<Equilibrium, EquilibriumError> {
+    solve_with(game, ViSolver::Auto)
+}
+
+/// Finds and certifies the Nash equilibrium of `game`, the affine VIs solved by `choice`.
+pub fn solve_with(game: &Game, choice: ViSolver) -> Result<Equilibrium, EquilibriumError> {
     let constants = game_constants(game);
     let set = Polyhedron::from_box(&game.lower, &game.upper);
-    let (x, status, iterations, newton_iterations, method) = match game.cost.affine() {
+    let (last, newton_iterations, iterations, method) = match game.cost.affine() {
         Some((m, b)) => {
-            let s = solve_affine_vi(&m, &b, &set, Some((&game.lower, &game.upper)))?;
-            (s.x, s.status, s.iterations, 0, "clarabel_qp")
+            let s = solve_affine_vi(&m, &b, &set, Some((&game.lower, &game.upper)), choice)?;
+            let method = if s.solver == "dense_ipm" {
+                "dense_ipm"
+            } else {
+                "clarabel_qp"
+            };
+            let its = s.iterations;
+            (s, 0, its, method)
         }
         None => {
-            let (x, status, its, newton) = josephy_newton(game, &set)?;
-            (x, status, its, newton, "josephy_newton")
+            let (s, its, newton) = josephy_newton(game, &set, choice)?;
+            (s, newton, its, "josephy_newton")
         }
     };
+    let AffineSolution {
+        x, solver, status, ..
+    } = last;
     let residual = game.natural_residual(&x);
     let mu = constants.mu;
     let lipschitz = constants.lipschitz_of_f;
@@ -366,7 +497,8 @@ pub fn solve(game: &Game) -> Result<Equilibrium, EquilibriumError> {
         error_bound,
         certified,
         uncertified_reason,
-        status: status_name(status),
+        solver,
+        status,
         iterations,
         newton_iterations,
         active,
@@ -378,27 +510,34 @@ pub fn solve(game: &Game) -> Result<Equilibrium, EquilibriumError> {
 }
 
 /// Josephy–Newton from the midpoint of the box, with backtracking on the natural residual.
+/// Returns the final x (with the solver and status of the last affine solve), the interior-point
+/// iterations summed over the affine solves, and the number of Newton steps.
 fn josephy_newton(
     game: &Game,
     set: &Polyhedron,
-) -> Result<(DVector<f64>, SolverStatus, u32, usize), EquilibriumError> {
+    choice: ViSolver,
+) -> Result<(AffineSolution, u32, usize), EquilibriumError> {
     let mut x = (&game.lower + &game.upper) * 0.5;
     let mut r = game.natural_residual(&x);
     let scale = game.cost.pseudo_gradient(&x).norm().max(1.0);
     let target = 1e-13 * scale;
     let mut total_iterations = 0;
-    let mut status = SolverStatus::Unsolved;
+    let mut solver = "clarabel";
+    let mut status = status_name(SolverStatus::Unsolved);
     const MAX_NEWTON: usize = 60;
+    let mut steps = MAX_NEWTON;
     for k in 0..MAX_NEWTON {
         if r <= target {
-            return Ok((x, status, total_iterations, k));
+            steps = k;
+            break;
         }
         let j = game.cost.jacobian(&x);
         let f = game.cost.pseudo_gradient(&x);
         // linearisation: F_k(z) = J z + (F(x_k) − J x_k)
         let offset = &f - &j * &x;
-        let s = solve_affine_vi(&j, &offset, set, Some((&game.lower, &game.upper)))?;
+        let s = solve_affine_vi(&j, &offset, set, Some((&game.lower, &game.upper)), choice)?;
         total_iterations += s.iterations;
+        solver = s.solver;
         status = s.status;
         let direction = &s.x - &x;
         let mut t = 1.0;
@@ -415,20 +554,21 @@ fn josephy_newton(
             t *= 0.5;
         }
         if !accepted {
-            if r <= 1e-9 * scale {
-                return Ok((x, status, total_iterations, k + 1));
-            }
-            return Err(EquilibriumError::NewtonStalled {
-                iterations: k + 1,
-                residual: r,
-            });
+            steps = k + 1;
+            break;
         }
     }
     if r <= 1e-9 * scale {
-        Ok((x, status, total_iterations, MAX_NEWTON))
+        let last = AffineSolution {
+            x,
+            solver,
+            status,
+            iterations: total_iterations,
+        };
+        Ok((last, total_iterations, steps))
     } else {
         Err(EquilibriumError::NewtonStalled {
-            iterations: MAX_NEWTON,
+            iterations: steps,
             residual: r,
         })
     }

@@ -4,9 +4,39 @@ mod common;
 
 use nalgebra::DVector;
 use nse_check::config::Problem;
-use nse_check::equilibrium::{solve, EquilibriumError};
+use nse_check::equilibrium::{
+    solve, solve_with, Equilibrium, EquilibriumError, ViSolver, DENSE_FROM,
+};
 use nse_check::game::{game_constants, CostModel, Game, LinearQuadratic};
 use proptest::prelude::*;
+
+/// The checks of both property tests: `e` agrees with the projected fixed-point iteration to
+/// 1e-7, its certified bound covers the distance, and its active set is the reference's.
+fn check_against_projected_iteration(game: &Game, e: &Equilibrium) -> Result<(), TestCaseError> {
+    let n = e.x.len();
+    let c = game_constants(game);
+    let reference = common::projected_fixed_point(game, c.mu, c.lipschitz_of_f, 1e-14);
+    let x = DVector::from_vec(e.x.clone());
+    let distance = (&x - &reference).norm();
+    prop_assert!(distance <= 1e-7, "distance {distance}");
+    prop_assert!(e.certified);
+    // the reference itself is within (1+L)/μ · r_ref of x*
+    let reference_error = (1.0 + c.lipschitz_of_f) / c.mu * game.natural_residual(&reference);
+    prop_assert!(
+        distance <= e.error_bound.unwrap() + reference_error + 1e-12,
+        "distance {distance} > bound {:?} + {reference_error}",
+        e.error_bound
+    );
+    prop_assert!(e.residual <= 1e-9);
+    // the active set is what the reference says
+    for i in 0..n {
+        let at_bound = reference[i] - game.lower[i] < 1e-9 || game.upper[i] - reference[i] < 1e-9;
+        if !at_bound {
+            prop_assert!(!e.active.contains(&(i + 1)));
+        }
+    }
+    Ok(())
+}
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(128))]
@@ -17,25 +47,58 @@ proptest! {
     #[test]
     fn clarabel_agrees_with_projected_iteration(n in 2usize..=30, seed in any::<u64>()) {
         let game = common::monotone_lq_game(n, seed);
-        let c = game_constants(&game);
         let e = solve(&game).unwrap();
-        let reference = common::projected_fixed_point(&game, c.mu, c.lipschitz_of_f, 1e-14);
-        let x = DVector::from_vec(e.x.clone());
-        let distance = (&x - &reference).norm();
-        prop_assert!(distance <= 1e-7, "distance {distance}");
-        prop_assert!(e.certified);
-        // the reference itself is within (1+L)/μ · r_ref of x*
-        let reference_error = (1.0 + c.lipschitz_of_f) / c.mu * game.natural_residual(&reference);
-        prop_assert!(distance <= e.error_bound.unwrap() + reference_error + 1e-12,
-            "distance {distance} > bound {:?} + {reference_error}", e.error_bound);
-        prop_assert!(e.residual <= 1e-9);
-        // the active set is what the reference says
-        for i in 0..n {
-            let at_bound = reference[i] - game.lower[i] < 1e-9 || game.upper[i] - reference[i] < 1e-9;
-            if !at_bound {
-                prop_assert!(!e.active.contains(&(i + 1)));
-            }
+        prop_assert_eq!(e.solver, "clarabel");
+        check_against_projected_iteration(&game, &e)?;
+    }
+
+    /// The same games and checks for the dense interior-point method (the path `auto` takes
+    /// from 150 players on), forced at every size.
+    #[test]
+    fn dense_ipm_agrees_with_projected_iteration(n in 2usize..=30, seed in any::<u64>()) {
+        let game = common::monotone_lq_game(n, seed);
+        let e = solve_with(&game, ViSolver::DenseIpm).unwrap();
+        prop_assert_eq!(e.solver, "dense_ipm");
+        prop_assert_eq!(e.method, "dense_ipm");
+        check_against_projected_iteration(&game, &e)?;
+    }
+}
+
+#[test]
+fn from_150_players_auto_takes_the_dense_method_and_agrees_with_clarabel() {
+    for seed in [1, 2] {
+        let game = common::monotone_lq_game(DENSE_FROM, seed);
+        let dense = solve(&game).unwrap();
+        assert_eq!(dense.method, "dense_ipm");
+        assert_eq!(dense.status, "Solved");
+        let clarabel = solve_with(&game, ViSolver::Clarabel).unwrap();
+        assert_eq!(clarabel.method, "clarabel_qp");
+        assert!(dense.residual <= 1e-9 && clarabel.residual <= 1e-9);
+        let a = DVector::from_vec(dense.x.clone());
+        let b = DVector::from_vec(clarabel.x.clone());
+        // both are within their certified bounds of x*, so of each other
+        let distance = (&a - &b).norm();
+        assert!(distance <= 1e-7, "distance {distance}");
+        assert!(distance <= dense.error_bound.unwrap() + clarabel.error_bound.unwrap() + 1e-12);
+        assert_eq!(dense.active, clarabel.active);
+    }
+}
+
+#[test]
+fn a_fixed_player_sends_auto_back_to_clarabel() {
+    // lower = upper for one player: the interior-point method needs lower < upper, so auto
+    // falls back to Clarabel and a forced dense solve says why it cannot run
+    let mut game = common::monotone_lq_game(DENSE_FROM, 3);
+    game.upper[7] = game.lower[7];
+    let e = solve(&game).unwrap();
+    assert_eq!(e.method, "clarabel_qp");
+    assert!(e.residual <= 1e-9);
+    assert_eq!(e.x[7], game.lower[7]);
+    match solve_with(&game, ViSolver::DenseIpm) {
+        Err(EquilibriumError::Solver { status, .. }) => {
+            assert!(status.contains("lower < upper"), "{status}")
         }
+        other => panic!("expected a solver error, got {other:?}"),
     }
 }
 
@@ -61,9 +124,9 @@ fn example_ne_is_the_papers() {
     assert!(e.active.is_empty());
 }
 
-fn check_nonlinear(tau: f64) {
+fn check_nonlinear(tau: f64, choice: ViSolver) {
     let game = example_with_tau(tau);
-    let e = solve(&game).unwrap();
+    let e = solve_with(&game, choice).unwrap();
     assert_eq!(e.method, "josephy_newton");
     assert!(e.newton_iterations >= 1);
     assert!(e.residual <= 1e-9, "τ = {tau}: residual {}", e.residual);
@@ -81,12 +144,18 @@ fn check_nonlinear(tau: f64) {
 
 #[test]
 fn josephy_newton_converges_for_tau_1_5() {
-    check_nonlinear(1.5);
+    check_nonlinear(1.5, ViSolver::Auto);
 }
 
 #[test]
 fn josephy_newton_converges_for_tau_2() {
-    check_nonlinear(2.0);
+    check_nonlinear(2.0, ViSolver::Auto);
+}
+
+#[test]
+fn josephy_newton_converges_with_dense_subproblems() {
+    check_nonlinear(1.5, ViSolver::DenseIpm);
+    check_nonlinear(2.0, ViSolver::DenseIpm);
 }
 
 #[test]
@@ -100,10 +169,12 @@ fn zero_mu_is_reported_uncertified() {
             offset: DVector::from_vec(vec![-1.0, 0.0]),
         }),
     };
-    let e = solve(&game).unwrap();
-    assert!(!e.certified && e.error_bound.is_none());
-    assert!((e.x[0] - 1.0).abs() < 1e-8);
-    assert!(e.residual < 1e-9);
+    for choice in [ViSolver::Clarabel, ViSolver::DenseIpm] {
+        let e = solve_with(&game, choice).unwrap();
+        assert!(!e.certified && e.error_bound.is_none(), "{choice:?}");
+        assert!((e.x[0] - 1.0).abs() < 1e-8, "{choice:?}");
+        assert!(e.residual < 1e-9, "{choice:?}");
+    }
 }
 
 #[test]
@@ -116,8 +187,13 @@ fn indefinite_games_are_refused_not_solved() {
             offset: DVector::from_vec(vec![0.0, 0.0]),
         }),
     };
-    assert!(matches!(
-        solve(&game),
-        Err(EquilibriumError::NotMonotone { .. })
-    ));
+    for choice in [ViSolver::Clarabel, ViSolver::DenseIpm] {
+        assert!(
+            matches!(
+                solve_with(&game, choice),
+                Err(EquilibriumError::NotMonotone { .. })
+            ),
+            "{choice:?}"
+        );
+    }
 }

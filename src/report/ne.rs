@@ -42,7 +42,11 @@ pub fn render_ne(e: &Equilibrium) -> String {
     );
     let _ = writeln!(
         out,
-        "  Clarabel: {} after {} interior-point iterations{}",
+        "  {}: {} after {} interior-point iterations{}",
+        match e.solver {
+            "dense_ipm" => "dense interior-point method",
+            _ => "Clarabel",
+        },
         e.status,
         e.iterations,
         if e.newton_iterations > 0 {
