@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 use nse_check::audit::{bounds, BoundsOptions};
 use nse_check::certify::{certify, lmi::WStructure, CertifyMode, CertifyOptions};
 use nse_check::config::{Problem, TriggerKind};
+use nse_check::equilibrium::ViSolver;
 use nse_check::lyapunov::PStrategy;
 use nse_check::report;
 use nse_check::sim::{self, OwnEstimate, SimOptions};
@@ -68,6 +69,10 @@ enum Command {
         /// Print one JSON object instead of the text report.
         #[arg(long)]
         json: bool,
+        /// The affine VI solver: auto (Clarabel below 150 players, the dense interior-point
+        /// method from there on), clarabel, or dense-ipm.
+        #[arg(long, default_value = "auto")]
+        solver: String,
     },
     /// The event-triggered network: Monte Carlo, Table 1 numbers, envelope check, figures.
     Simulate {
@@ -137,6 +142,17 @@ fn parse_law(name: &str) -> Result<TriggerKind, nse_check::Error> {
             names.join(", ")
         ))
     })
+}
+
+fn parse_vi_solver(name: &str) -> Result<ViSolver, nse_check::Error> {
+    match name {
+        "auto" => Ok(ViSolver::Auto),
+        "clarabel" => Ok(ViSolver::Clarabel),
+        "dense-ipm" => Ok(ViSolver::DenseIpm),
+        _ => Err(nse_check::Error::Argument(format!(
+            "--solver {name:?} is unknown: use one of auto, clarabel, dense-ipm"
+        ))),
+    }
 }
 
 /// Runs `f` on a pool of `threads` workers (the global pool when `None`).
@@ -219,9 +235,10 @@ fn run(cli: Cli) -> Result<i32, nse_check::Error> {
             }
             Ok(r.exit_code())
         }
-        Command::Ne { file, json } => {
+        Command::Ne { file, json, solver } => {
+            let choice = parse_vi_solver(&solver)?;
             let problem = Problem::from_path(&file)?;
-            let e = nse_check::equilibrium::solve(&problem.game)?;
+            let e = nse_check::equilibrium::solve_with(&problem.game, choice)?;
             if json {
                 println!("{}", report::to_json(&e)?);
             } else {

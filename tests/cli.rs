@@ -300,8 +300,40 @@ fn ne_json_has_the_documented_keys() {
         "status",
         "iterations",
         "active",
+        "solver",
+        "method",
     ] {
         assert!(v.get(key).is_some(), "{key}");
     }
     assert_eq!(v["status"], "Solved");
+    assert_eq!(v["solver"], "clarabel");
+}
+
+#[test]
+fn ne_solver_flag_selects_the_dense_interior_point_method() {
+    let out = nse()
+        .args([
+            "ne",
+            "examples/spectrum_access.toml",
+            "--json",
+            "--solver",
+            "dense-ipm",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["solver"], "dense_ipm");
+    assert_eq!(v["method"], "dense_ipm");
+    let x: Vec<f64> = serde_json::from_value(v["x"].clone()).unwrap();
+    for (x, want) in x.iter().zip([2.000, 3.987, 6.011, 8.018, 9.990]) {
+        assert!((x - want).abs() < 5e-4, "{x} vs the paper's {want}");
+    }
+    assert!(v["residual"].as_f64().unwrap() <= 1e-9);
+}
+
+#[test]
+fn ne_rejects_an_unknown_solver() {
+    let text = std::fs::read_to_string("examples/spectrum_access.toml").unwrap();
+    common::assert_cli_rejected("ne", &text, &["--solver", "simplex"], "--solver");
 }
