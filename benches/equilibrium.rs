@@ -1,9 +1,11 @@
 //! The NE solve on dense linear-quadratic games, N = 100, 500, 1000 (target: N = 1000 under
-//! 5 s in release). Clarabel's iteration counts are printed once per size.
+//! 5 s in release), by the default solver choice (Clarabel below 150 players, the dense
+//! interior-point method from there on), and by Clarabel forced at N = 100 and 500 for the
+//! comparison. Each solver's status and iteration count are printed once per size.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::{DMatrix, DVector};
-use nse_check::equilibrium::solve;
+use nse_check::equilibrium::{solve, solve_with, ViSolver};
 use nse_check::game::{CostModel, Game, LinearQuadratic};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -31,7 +33,8 @@ fn bench_ne(c: &mut Criterion) {
         let game = dense_game(n);
         let e = solve(&game).expect("solves");
         eprintln!(
-            "N = {n}: Clarabel {} in {} iterations, {} active, residual {:.2e}",
+            "N = {n}: {} {} in {} iterations, {} active, residual {:.2e}",
+            e.solver,
             e.status,
             e.iterations,
             e.active.len(),
@@ -39,6 +42,24 @@ fn bench_ne(c: &mut Criterion) {
         );
         group.bench_with_input(BenchmarkId::from_parameter(n), &game, |bch, g| {
             bch.iter(|| solve(g).expect("solves"))
+        });
+    }
+    group.finish();
+    let mut group = c.benchmark_group("equilibrium_clarabel");
+    group.sample_size(10);
+    for n in [100usize, 500] {
+        let game = dense_game(n);
+        let e = solve_with(&game, ViSolver::Clarabel).expect("solves");
+        eprintln!(
+            "N = {n}: {} {} in {} iterations, {} active, residual {:.2e}",
+            e.solver,
+            e.status,
+            e.iterations,
+            e.active.len(),
+            e.residual
+        );
+        group.bench_with_input(BenchmarkId::from_parameter(n), &game, |bch, g| {
+            bch.iter(|| solve_with(g, ViSolver::Clarabel).expect("solves"))
         });
     }
     group.finish();
