@@ -35,8 +35,9 @@ use thiserror::Error;
 mod dense_ipm;
 
 /// From this many players on, a box-constrained affine VI goes to the dense interior-point
-/// method (measured with `cargo bench --bench equilibrium`: at N = 100 Clarabel takes 25 ms, at
-/// N = 500 2.7 s against the dense method's fraction of a second).
+/// method. Measured with `cargo bench --bench equilibrium` (whole `solve`, dense LQ games): at
+/// N = 100 Clarabel takes 21 ms; at N = 500 Clarabel 2.31 s, the dense method 0.18 s; at
+/// N = 1000 the dense method 1.54 s. Below this size Clarabel, the general method, is cheap.
 pub const DENSE_FROM: usize = 150;
 
 /// Which solver handles an affine VI on a box.
