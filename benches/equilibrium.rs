@@ -5,7 +5,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::{DMatrix, DVector};
-use nse_check::equilibrium::{solve, solve_with, ViSolver};
+use nse_check::equilibrium::{solve, solve_with, Equilibrium, ViSolver};
 use nse_check::game::{CostModel, Game, LinearQuadratic};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -26,20 +26,25 @@ fn dense_game(n: usize) -> Game {
     }
 }
 
+/// The solver, its status and iteration count, printed once per size.
+fn describe(n: usize, e: &Equilibrium) {
+    eprintln!(
+        "N = {n}: {} {} in {} iterations, {} active, residual {:.2e}",
+        e.solver,
+        e.status,
+        e.iterations,
+        e.active.len(),
+        e.residual
+    );
+}
+
 fn bench_ne(c: &mut Criterion) {
     let mut group = c.benchmark_group("equilibrium");
     group.sample_size(10);
     for n in [100usize, 500, 1000] {
         let game = dense_game(n);
         let e = solve(&game).expect("solves");
-        eprintln!(
-            "N = {n}: {} {} in {} iterations, {} active, residual {:.2e}",
-            e.solver,
-            e.status,
-            e.iterations,
-            e.active.len(),
-            e.residual
-        );
+        describe(n, &e);
         group.bench_with_input(BenchmarkId::from_parameter(n), &game, |bch, g| {
             bch.iter(|| solve(g).expect("solves"))
         });
@@ -50,14 +55,7 @@ fn bench_ne(c: &mut Criterion) {
     for n in [100usize, 500] {
         let game = dense_game(n);
         let e = solve_with(&game, ViSolver::Clarabel).expect("solves");
-        eprintln!(
-            "N = {n}: {} {} in {} iterations, {} active, residual {:.2e}",
-            e.solver,
-            e.status,
-            e.iterations,
-            e.active.len(),
-            e.residual
-        );
+        describe(n, &e);
         group.bench_with_input(BenchmarkId::from_parameter(n), &game, |bch, g| {
             bch.iter(|| solve_with(g, ViSolver::Clarabel).expect("solves"))
         });

@@ -204,29 +204,29 @@ mod tests {
         }
     }
 
+    /// Solves on the box [lo, hi]ⁿ to tol 1e-12 and insists on `Solved`.
+    fn solved(m: &DMatrix<f64>, b: &DVector<f64>, lo: f64, hi: f64) -> DVector<f64> {
+        let n = b.len();
+        let r = solve_box_vi(
+            m,
+            b,
+            &DVector::from_element(n, lo),
+            &DVector::from_element(n, hi),
+            1e-12,
+        );
+        assert_eq!(r.status, IpmStatus::Solved);
+        r.x
+    }
+
     #[test]
     fn one_player_on_each_side_of_the_box() {
         // F(x) = 2x − 6 on [0, 1]: x* = 1 (upper bound, F = −4 ≤ 0); on [0, 5]: x* = 3
         let m = DMatrix::from_element(1, 1, 2.0);
         let b = DVector::from_element(1, -6.0);
-        let r = solve_box_vi(
-            &m,
-            &b,
-            &DVector::from_element(1, 0.0),
-            &DVector::from_element(1, 1.0),
-            1e-12,
-        );
-        assert_eq!(r.status, IpmStatus::Solved);
-        assert!((r.x[0] - 1.0).abs() < 1e-9, "{}", r.x[0]);
-        let r = solve_box_vi(
-            &m,
-            &b,
-            &DVector::from_element(1, 0.0),
-            &DVector::from_element(1, 5.0),
-            1e-12,
-        );
-        assert_eq!(r.status, IpmStatus::Solved);
-        assert!((r.x[0] - 3.0).abs() < 1e-9, "{}", r.x[0]);
+        let x = solved(&m, &b, 0.0, 1.0);
+        assert!((x[0] - 1.0).abs() < 1e-9, "{}", x[0]);
+        let x = solved(&m, &b, 0.0, 5.0);
+        assert!((x[0] - 3.0).abs() < 1e-9, "{}", x[0]);
     }
 
     #[test]
@@ -235,18 +235,10 @@ mod tests {
         // x* = (1, 0.5): x_1 at its upper bound with F_1 = −1.5 ≤ 0, F_2 = −1 + 0.5 + 0.5 = 0
         let m = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, -1.0, 1.0]);
         let b = DVector::from_vec(vec![-3.0, 0.5]);
-        let r = solve_box_vi(
-            &m,
-            &b,
-            &DVector::from_element(2, 0.0),
-            &DVector::from_element(2, 1.0),
-            1e-12,
-        );
-        assert_eq!(r.status, IpmStatus::Solved);
+        let x = solved(&m, &b, 0.0, 1.0);
         assert!(
-            (r.x[0] - 1.0).abs() < 1e-8 && (r.x[1] - 0.5).abs() < 1e-8,
-            "{}",
-            r.x
+            (x[0] - 1.0).abs() < 1e-8 && (x[1] - 0.5).abs() < 1e-8,
+            "{x}"
         );
     }
 }
