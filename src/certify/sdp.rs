@@ -79,6 +79,25 @@ fn settings() -> Result<clarabel::solver::DefaultSettings<f64>, String> {
         .map_err(|e| e.to_string())
 }
 
+extern "C" {
+    /// OpenBLAS (linked by `openblas-src`).
+    fn openblas_set_num_threads(num_threads: std::os::raw::c_int);
+}
+
+/// One OpenBLAS thread, unless `OPENBLAS_NUM_THREADS` says otherwise. Clarabel's BLAS calls
+/// here are on the clique blocks (at most 41×41 at N = 10), far too small to gain from threads,
+/// and idle OpenBLAS threads spin in `sched_yield`, taking a core from faer's factorisation.
+fn single_threaded_blas() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if std::env::var_os("OPENBLAS_NUM_THREADS").is_none() {
+            // SAFETY: a plain setter of OpenBLAS's global thread count, called once before
+            // any BLAS call of this crate.
+            unsafe { openblas_set_num_threads(1) }
+        }
+    });
+}
+
 /// Solves the feasibility SDP at rate γ. `Err` only when the problem could not be set up.
 pub fn solve(
     sys: &LqSystem,
@@ -87,6 +106,7 @@ pub fn solve(
     event: Option<&EventData>,
     projection: ProjectionModel,
 ) -> Result<SdpOutcome, String> {
+    single_threaded_blas();
     let nz = vars.nz;
     let dim = super::lmi::Layout {
         n: sys.n,
