@@ -81,10 +81,14 @@ pub const GRID_FACTORS: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
 pub struct Evidence {
     /// The rate γ of the LMI.
     pub gamma: f64,
-    /// Clarabel's status for this γ.
+    /// Clarabel's status for this γ (of the last run).
     pub solver_status: String,
+    /// Iterations and seconds summed over the runs.
     pub solver_iterations: u32,
     pub solver_seconds: f64,
+    /// Clarabel runs for this γ: 1, or 2 when a run stopped at its first feasible iterate did
+    /// not verify and a converged run followed.
+    pub solver_runs: u32,
     pub verified: bool,
     /// λ_min(W) in floating point (report only).
     pub lambda_min_w: f64,
@@ -318,6 +322,7 @@ pub fn verify_solution(cp: &CertProblem, x: &[f64], gamma: f64) -> Evidence {
         solver_status: String::new(),
         solver_iterations: 0,
         solver_seconds: 0.0,
+        solver_runs: 0,
         verified: failure.is_empty(),
         lambda_min_w,
         lambda_min_neg_phi,
@@ -346,16 +351,55 @@ pub fn proved_rate(cp: &CertProblem, ev: &Evidence) -> f64 {
     r
 }
 
-/// One SDP solve at γ and its verification.
+/// One SDP solve at γ and its verification: first a fast run stopped at the first (nearly)
+/// feasible iterate ([`sdp::SolveDepth::FirstFeasible`]); unless its point verifies or Clarabel
+/// found the problem primal infeasible (a Farkas certificate, tested on the iterate with the same
+/// tolerances as in a converged run), a converged run with the solver's full settings follows.
+/// So no failure of the fast run is reported unless the converged run would report it too.
 #[cfg(feature = "sdp")]
 pub fn attempt(cp: &CertProblem, gamma: f64) -> Result<Evidence, Error> {
-    let out = sdp::solve(&cp.sys, &cp.vars, gamma, cp.event.as_ref(), cp.projection)
-        .map_err(Error::Computation)?;
+    let first = attempt_at_depth(cp, gamma, sdp::SolveDepth::FirstFeasible)?;
+    if first.evidence.verified || first.primal_infeasible {
+        return Ok(first.evidence);
+    }
+    let mut converged = attempt_at_depth(cp, gamma, sdp::SolveDepth::Converged)?;
+    converged.evidence.solver_runs += first.evidence.solver_runs;
+    converged.evidence.solver_iterations += first.evidence.solver_iterations;
+    converged.evidence.solver_seconds += first.evidence.solver_seconds;
+    Ok(converged.evidence)
+}
+
+#[cfg(feature = "sdp")]
+struct Attempt {
+    evidence: Evidence,
+    primal_infeasible: bool,
+}
+
+/// One Clarabel run at γ to the given depth, verified.
+#[cfg(feature = "sdp")]
+fn attempt_at_depth(
+    cp: &CertProblem,
+    gamma: f64,
+    depth: sdp::SolveDepth,
+) -> Result<Attempt, Error> {
+    let out = sdp::solve(
+        &cp.sys,
+        &cp.vars,
+        gamma,
+        cp.event.as_ref(),
+        cp.projection,
+        depth,
+    )
+    .map_err(Error::Computation)?;
     let mut ev = verify_solution(cp, &out.x, gamma);
     ev.solver_status = out.status;
     ev.solver_iterations = out.iterations;
     ev.solver_seconds = out.solve_time;
-    Ok(ev)
+    ev.solver_runs = 1;
+    Ok(Attempt {
+        primal_infeasible: out.primal_infeasible,
+        evidence: ev,
+    })
 }
 
 /// Without the `sdp` feature there is no solver.

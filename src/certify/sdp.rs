@@ -15,7 +15,7 @@
 use super::lmi::{build_phi_with, EventData, LqSystem, ProjectionModel, Sink, Var, Variables};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+    DefaultInfo, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
 extern crate openblas_src;
@@ -58,10 +58,47 @@ pub struct SdpOutcome {
     pub x: Vec<f64>,
     pub iterations: u32,
     pub solve_time: f64,
+    /// Clarabel's status is `PrimalInfeasible` (full infeasibility tolerances).
+    pub primal_infeasible: bool,
 }
 
-/// Solver settings: quiet, faer's supernodal LDL, Clarabel's chordal decomposition.
-fn settings() -> Result<clarabel::solver::DefaultSettings<f64>, String> {
+/// How far the interior-point method runs.
+///
+/// The LMI is homogeneous and normalised to W ⪰ I, −Φ_γ ⪯ −I, so a primal iterate whose
+/// residual is small against that margin of 1 is already a certificate; what the objective
+/// (tr W + Σλ + Στ) still gains after that is irrelevant, since the a-posteriori check, not the
+/// solver, decides. `FirstFeasible` stops there (a termination callback), typically after 60 %
+/// of the iterations, and skips Clarabel's iterative refinement of the KKT solves (about 15 %
+/// of an iteration; an approximate direction only changes the path, and the check decides).
+/// Clarabel's infeasibility test is the same in both: it is evaluated on residuals computed
+/// from the iterate itself, with the same tolerances, so a `primal_infeasible` status means the
+/// same in both. Every other outcome of `FirstFeasible` that does not verify is re-solved with
+/// `Converged` ([`super::attempt`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolveDepth {
+    /// Stop at the first iterate with relative primal residual below
+    /// [`EARLY_STOP_RES_PRIMAL`], relative gap below [`EARLY_STOP_GAP_REL`] and residual
+    /// against the cost below [`EARLY_STOP_SCALED_RESIDUAL`]; no iterative refinement.
+    FirstFeasible,
+    /// Run to Clarabel's own termination (tolerances of [`settings`]), iterative refinement on.
+    Converged,
+}
+
+/// Relative primal residual of [`SolveDepth::FirstFeasible`]'s stopping rule.
+pub const EARLY_STOP_RES_PRIMAL: f64 = 1e-4;
+/// Relative duality gap of [`SolveDepth::FirstFeasible`]'s stopping rule: keeps the rule from
+/// firing on the way to a primal-infeasibility certificate, where the gap grows without bound.
+pub const EARLY_STOP_GAP_REL: f64 = 0.5;
+
+/// The primal residual of Clarabel's report is relative to the size of the iterate, while the
+/// margin that makes an iterate a certificate is an absolute 1 (W ⪰ I, −Φ ⪯ −I): near the
+/// boundary of feasibility the iterate is large (cost ≫ 1) and a small relative residual is not
+/// yet small against 1. The rule also asks residual × max(1, cost) below this.
+pub const EARLY_STOP_SCALED_RESIDUAL: f64 = 0.5;
+
+/// Solver settings: quiet, faer's supernodal LDL, Clarabel's chordal decomposition; iterative
+/// refinement only for [`SolveDepth::Converged`].
+fn settings(depth: SolveDepth) -> Result<clarabel::solver::DefaultSettings<f64>, String> {
     DefaultSettingsBuilder::<f64>::default()
         .verbose(std::env::var_os("NSE_SDP_VERBOSE").is_some())
         .max_iter(200)
@@ -70,6 +107,7 @@ fn settings() -> Result<clarabel::solver::DefaultSettings<f64>, String> {
         .tol_gap_abs(1e-5)
         .tol_gap_rel(1e-5)
         .tol_feas(1e-7)
+        .iterative_refinement_enable(depth == SolveDepth::Converged)
         .direct_solve_method("faer".to_string())
         .chordal_decomposition_enable(true)
         .chordal_decomposition_merge_method(
@@ -105,6 +143,7 @@ pub fn solve(
     gamma: f64,
     event: Option<&EventData>,
     projection: ProjectionModel,
+    depth: SolveDepth,
 ) -> Result<SdpOutcome, String> {
     single_threaded_blas();
     let nz = vars.nz;
@@ -167,9 +206,16 @@ pub fn solve(
         SupportedConeT::PSDTriangleConeT(dim),
         SupportedConeT::NonnegativeConeT(nmult),
     ];
-    let settings = settings()?;
+    let settings = settings(depth)?;
     let mut solver =
         DefaultSolver::new(&p, &c, &a, &b, &cones, settings).map_err(|e| e.to_string())?;
+    if depth == SolveDepth::FirstFeasible {
+        solver.set_termination_callback(|info: &DefaultInfo<f64>| {
+            info.res_primal < EARLY_STOP_RES_PRIMAL
+                && info.gap_rel < EARLY_STOP_GAP_REL
+                && info.res_primal * info.cost_primal.abs().max(1.0) < EARLY_STOP_SCALED_RESIDUAL
+        });
+    }
     // Clarabel should not panic on valid data; if it does, that is a solver failure, not a crash.
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
         solver.solve();
@@ -182,6 +228,7 @@ pub fn solve(
         x: sol.x.clone(),
         iterations: sol.iterations,
         solve_time: sol.solve_time,
+        primal_infeasible: sol.status == SolverStatus::PrimalInfeasible,
     })
 }
 
@@ -197,6 +244,7 @@ fn status_name(s: SolverStatus) -> &'static str {
         SolverStatus::MaxTime => "max_time",
         SolverStatus::NumericalError => "numerical_error",
         SolverStatus::InsufficientProgress => "insufficient_progress",
+        SolverStatus::CallbackTerminated => "stopped_at_feasible_iterate",
         _ => "unsolved",
     }
 }
