@@ -415,7 +415,8 @@ pub fn sdp_missing() -> Error {
     )
 }
 
-/// The largest verified rate, by bisection on γ ∈ [0, upper bound].
+/// The largest verified rate, by bisection on γ ∈ [0, upper bound]: γ = 0 first (nothing is
+/// certifiable when it fails, by monotonicity in γ), then `steps` halvings of the bracket.
 pub fn best_rate(cp: &CertProblem, steps: usize) -> Result<RateResult, Error> {
     let ub = cp.rate_upper_bound();
     let mut solves = 1;
@@ -436,8 +437,12 @@ pub fn best_rate(cp: &CertProblem, steps: usize) -> Result<RateResult, Error> {
             let ev = attempt(cp, mid)?;
             solves += 1;
             if ev.verified {
-                lo = mid;
+                // the margin of the certificate at mid proves a little more (proved_rate)
+                lo = proved_rate(cp, &ev).max(mid);
                 best = ev;
+                if lo >= hi {
+                    break;
+                }
             } else {
                 hi = mid;
             }
@@ -522,13 +527,21 @@ fn sigma_ok(
     Ok(attempt(&cp, 0.0)?.verified)
 }
 
-/// Largest verified scale s of the configured σ_i, and whether s = 1 verified.
+/// Relative resolution of the σ-scale search: it stops once the bracket (lo verified, hi not)
+/// has hi ≤ (1 + `SIGMA_SCALE_RTOL`)·lo, so the reported scale is within 5 % of the boundary
+/// the solver sees.
+pub const SIGMA_SCALE_RTOL: f64 = 0.05;
+
+/// Largest verified scale s of the configured σ_i, given the verdict at s = 1 (the γ = 0 solve
+/// of [`best_rate`] in event mode is exactly that problem, so it is not solved again).
+/// Feasibility is monotone in s (the τ_i σ_i s ‖…‖² term is positive semidefinite), so a
+/// bracket found by doubling or quartering is bisected geometrically.
 fn sigma_scale_max(
     problem: &Problem,
     m: &DMatrix<f64>,
     structure: WStructure,
-) -> Result<(Option<f64>, bool), Error> {
-    let configured = sigma_ok(problem, m, 1.0, structure)?;
+    configured: bool,
+) -> Result<Option<f64>, Error> {
     let (mut lo, mut hi);
     if configured {
         lo = 1.0;
@@ -537,7 +550,7 @@ fn sigma_scale_max(
             lo = hi;
             hi *= 2.0;
             if hi > 1024.0 {
-                return Ok((Some(lo), true));
+                return Ok(Some(lo));
             }
         }
     } else {
@@ -550,19 +563,20 @@ fn sigma_scale_max(
             hi = lo;
             lo *= 0.25;
             if lo < 1e-4 {
-                return Ok((None, false));
+                return Ok(None);
             }
         }
     }
-    for _ in 0..6 {
-        let mid = 0.5 * (lo + hi);
+    // from a ratio of 4 this takes 5 steps (ratio 4^(1/32) ≈ 1.044), from 2 four
+    while hi > (1.0 + SIGMA_SCALE_RTOL) * lo {
+        let mid = (lo * hi).sqrt();
         if sigma_ok(problem, m, mid, structure)? {
             lo = mid;
         } else {
             hi = mid;
         }
     }
-    Ok((Some(lo), configured))
+    Ok(Some(lo))
 }
 
 /// Runs `nse-check certify`.
@@ -601,8 +615,10 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
     };
     let (sigma_scale_max, sigma_configured_certified) =
         if options.mode == CertifyMode::Event && options.sigma_scale {
-            let (s, ok) = sigma_scale_max(problem, &m, options.structure)?;
-            (s, Some(ok))
+            // best_rate's first solve is γ = 0 at the configured σ_i (s = 1)
+            let configured = rate_result.rate.is_some();
+            let s = sigma_scale_max(problem, &m, options.structure, configured)?;
+            (s, Some(configured))
         } else {
             (None, None)
         };
