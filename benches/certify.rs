@@ -1,12 +1,17 @@
 //! `nse-check certify` timings (issue #6 bars: N = 5 under 5 s, N = 10 under 60 s).
 //! Run: `cargo bench --features sdp --bench certify`.
 //!
-//! Each iteration is the rate certificate of one configuration: SDP solves at γ = 0 and then
-//! `STEPS` bisection steps, every candidate verified a posteriori (no σ-scale search, no grid).
+//! `n5_*` and `n10_continuous`: one iteration is the rate certificate of one configuration, SDP
+//! solves at γ = 0 and then `STEPS` bisection steps, every candidate verified a posteriori (no
+//! σ-scale search, no grid). `n10_event_certify`: one iteration is the whole default
+//! `nse-check certify <file>` (event mode: `best_rate`, then the σ-scale search, then the
+//! comparison), as the command line runs it.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nse_check::certify::lmi::{LqSystem, WStructure};
-use nse_check::certify::{best_rate, CertProblem, CertifyMode};
+use nse_check::certify::{
+    best_rate, certify as certify_command, CertProblem, CertifyMode, CertifyOptions,
+};
 use nse_check::config::Problem;
 use nse_check::game::PseudoGradient;
 use std::path::Path;
@@ -74,6 +79,12 @@ fn benches(c: &mut Criterion) {
     let n10c = cert(&p10, CertifyMode::Continuous, 1.0);
     g.bench_function("n10_continuous", |b| {
         b.iter(|| best_rate(&n10c, STEPS).expect("solve"))
+    });
+    // the configured σ_i = 0.8/d_i are not certifiable here: γ = 0 fails, then the σ search
+    let defaults = CertifyOptions::default();
+    assert_eq!(defaults.mode, CertifyMode::Event);
+    g.bench_function("n10_event_certify", |b| {
+        b.iter(|| certify_command(&p10, &defaults).expect("certify"))
     });
     g.finish();
 }
