@@ -138,6 +138,39 @@ mod with_sdp {
         assert_eq!(configured, r.verified);
     }
 
+    /// The reported σ scale is a verified certificate itself (lo of the search, never the
+    /// failing end of the bracket): solved again from scratch at σ_i · s_max and γ = 0, it
+    /// verifies. (In event mode the σ search reuses best_rate's γ = 0 verdict at s = 1.)
+    #[test]
+    fn reported_sigma_scale_is_itself_verified() {
+        use nse_check::certify::attempt;
+        use nse_check::game::PseudoGradient;
+        let p = example();
+        let r = certify(
+            &p,
+            &CertifyOptions {
+                bisection_steps: 0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let s = r.sigma_scale_max.expect("some scale of sigma certifies");
+        assert!(s < 1.0 && r.sigma_configured_certified == Some(false));
+        let (m, _) = p.game.cost.affine().unwrap();
+        let alg = &p.algorithm;
+        let sys = LqSystem::new(m, &p.network, alg.alpha, alg.beta);
+        let sigma: Vec<f64> = alg.sigma.iter().map(|x| x * s).collect();
+        let k: Vec<f64> = alg
+            .c
+            .iter()
+            .map(|c| (alg.kappa.ln() - alg.a.ln()) / c)
+            .collect();
+        let cp = CertProblem::new(sys, WStructure::Star, Some(sigma), alg.eta, k);
+        let ev = attempt(&cp, 0.0).unwrap();
+        assert!(ev.verified, "{:?}", ev.failure);
+        assert!((1..=2).contains(&ev.solver_runs));
+    }
+
     /// With no constraint active (w = v) and continuous communication, the certificate is the
     /// Lyapunov inequality of the linear loop, so bisection must approach −(spectral abscissa):
     /// within 2 % with a full W (12 bisection steps resolve 0.025 %).
