@@ -81,10 +81,14 @@ pub const GRID_FACTORS: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
 pub struct Evidence {
     /// The rate γ of the LMI.
     pub gamma: f64,
-    /// Clarabel's status for this γ.
+    /// Clarabel's status for this γ (of the last run).
     pub solver_status: String,
+    /// Iterations and seconds summed over the runs.
     pub solver_iterations: u32,
     pub solver_seconds: f64,
+    /// Clarabel runs for this γ: 1, or 2 when a run stopped at its first feasible iterate did
+    /// not verify and a converged run followed.
+    pub solver_runs: u32,
     pub verified: bool,
     /// λ_min(W) in floating point (report only).
     pub lambda_min_w: f64,
@@ -318,6 +322,7 @@ pub fn verify_solution(cp: &CertProblem, x: &[f64], gamma: f64) -> Evidence {
         solver_status: String::new(),
         solver_iterations: 0,
         solver_seconds: 0.0,
+        solver_runs: 0,
         verified: failure.is_empty(),
         lambda_min_w,
         lambda_min_neg_phi,
@@ -346,16 +351,55 @@ pub fn proved_rate(cp: &CertProblem, ev: &Evidence) -> f64 {
     r
 }
 
-/// One SDP solve at γ and its verification.
+/// One SDP solve at γ and its verification: first a fast run stopped at the first (nearly)
+/// feasible iterate ([`sdp::SolveDepth::FirstFeasible`]); unless its point verifies or Clarabel
+/// found the problem primal infeasible (a Farkas certificate, tested on the iterate with the same
+/// tolerances as in a converged run), a converged run with the solver's full settings follows.
+/// So no failure of the fast run is reported unless the converged run would report it too.
 #[cfg(feature = "sdp")]
 pub fn attempt(cp: &CertProblem, gamma: f64) -> Result<Evidence, Error> {
-    let out = sdp::solve(&cp.sys, &cp.vars, gamma, cp.event.as_ref(), cp.projection)
-        .map_err(Error::Computation)?;
+    let first = attempt_at_depth(cp, gamma, sdp::SolveDepth::FirstFeasible)?;
+    if first.evidence.verified || first.primal_infeasible {
+        return Ok(first.evidence);
+    }
+    let mut converged = attempt_at_depth(cp, gamma, sdp::SolveDepth::Converged)?;
+    converged.evidence.solver_runs += first.evidence.solver_runs;
+    converged.evidence.solver_iterations += first.evidence.solver_iterations;
+    converged.evidence.solver_seconds += first.evidence.solver_seconds;
+    Ok(converged.evidence)
+}
+
+#[cfg(feature = "sdp")]
+struct Attempt {
+    evidence: Evidence,
+    primal_infeasible: bool,
+}
+
+/// One Clarabel run at γ to the given depth, verified.
+#[cfg(feature = "sdp")]
+fn attempt_at_depth(
+    cp: &CertProblem,
+    gamma: f64,
+    depth: sdp::SolveDepth,
+) -> Result<Attempt, Error> {
+    let out = sdp::solve(
+        &cp.sys,
+        &cp.vars,
+        gamma,
+        cp.event.as_ref(),
+        cp.projection,
+        depth,
+    )
+    .map_err(Error::Computation)?;
     let mut ev = verify_solution(cp, &out.x, gamma);
     ev.solver_status = out.status;
     ev.solver_iterations = out.iterations;
     ev.solver_seconds = out.solve_time;
-    Ok(ev)
+    ev.solver_runs = 1;
+    Ok(Attempt {
+        primal_infeasible: out.primal_infeasible,
+        evidence: ev,
+    })
 }
 
 /// Without the `sdp` feature there is no solver.
@@ -371,7 +415,8 @@ pub fn sdp_missing() -> Error {
     )
 }
 
-/// The largest verified rate, by bisection on γ ∈ [0, upper bound].
+/// The largest verified rate, by bisection on γ ∈ [0, upper bound]: γ = 0 first (nothing is
+/// certifiable when it fails, by monotonicity in γ), then `steps` halvings of the bracket.
 pub fn best_rate(cp: &CertProblem, steps: usize) -> Result<RateResult, Error> {
     let ub = cp.rate_upper_bound();
     let mut solves = 1;
@@ -392,8 +437,12 @@ pub fn best_rate(cp: &CertProblem, steps: usize) -> Result<RateResult, Error> {
             let ev = attempt(cp, mid)?;
             solves += 1;
             if ev.verified {
-                lo = mid;
+                // the margin of the certificate at mid proves a little more (proved_rate)
+                lo = proved_rate(cp, &ev).max(mid);
                 best = ev;
+                if lo >= hi {
+                    break;
+                }
             } else {
                 hi = mid;
             }
@@ -478,13 +527,21 @@ fn sigma_ok(
     Ok(attempt(&cp, 0.0)?.verified)
 }
 
-/// Largest verified scale s of the configured σ_i, and whether s = 1 verified.
+/// Relative resolution of the σ-scale search: it stops once the bracket (lo verified, hi not)
+/// has hi ≤ (1 + `SIGMA_SCALE_RTOL`)·lo, so the reported scale is within 5 % of the boundary
+/// the solver sees.
+pub const SIGMA_SCALE_RTOL: f64 = 0.05;
+
+/// Largest verified scale s of the configured σ_i, given the verdict at s = 1 (the γ = 0 solve
+/// of [`best_rate`] in event mode is exactly that problem, so it is not solved again).
+/// Feasibility is monotone in s (the τ_i σ_i s ‖…‖² term is positive semidefinite), so a
+/// bracket found by doubling or quartering is bisected geometrically.
 fn sigma_scale_max(
     problem: &Problem,
     m: &DMatrix<f64>,
     structure: WStructure,
-) -> Result<(Option<f64>, bool), Error> {
-    let configured = sigma_ok(problem, m, 1.0, structure)?;
+    configured: bool,
+) -> Result<Option<f64>, Error> {
     let (mut lo, mut hi);
     if configured {
         lo = 1.0;
@@ -493,7 +550,7 @@ fn sigma_scale_max(
             lo = hi;
             hi *= 2.0;
             if hi > 1024.0 {
-                return Ok((Some(lo), true));
+                return Ok(Some(lo));
             }
         }
     } else {
@@ -506,19 +563,20 @@ fn sigma_scale_max(
             hi = lo;
             lo *= 0.25;
             if lo < 1e-4 {
-                return Ok((None, false));
+                return Ok(None);
             }
         }
     }
-    for _ in 0..6 {
-        let mid = 0.5 * (lo + hi);
+    // from a ratio of 4 this takes 5 steps (ratio 4^(1/32) ≈ 1.044), from 2 four
+    while hi > (1.0 + SIGMA_SCALE_RTOL) * lo {
+        let mid = (lo * hi).sqrt();
         if sigma_ok(problem, m, mid, structure)? {
             lo = mid;
         } else {
             hi = mid;
         }
     }
-    Ok((Some(lo), configured))
+    Ok(Some(lo))
 }
 
 /// Runs `nse-check certify`.
@@ -557,8 +615,10 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
     };
     let (sigma_scale_max, sigma_configured_certified) =
         if options.mode == CertifyMode::Event && options.sigma_scale {
-            let (s, ok) = sigma_scale_max(problem, &m, options.structure)?;
-            (s, Some(ok))
+            // best_rate's first solve is γ = 0 at the configured σ_i (s = 1)
+            let configured = rate_result.rate.is_some();
+            let s = sigma_scale_max(problem, &m, options.structure, configured)?;
+            (s, Some(configured))
         } else {
             (None, None)
         };
