@@ -1,7 +1,8 @@
 //! The NE solve on dense linear-quadratic games, N = 100, 500, 1000 (target: N = 1000 under
 //! 5 s in release), by the default solver choice (Clarabel below 150 players, the dense
 //! interior-point method from there on), and by Clarabel forced at N = 100 and 500 for the
-//! comparison. Each solver's status and iteration count are printed once per size.
+//! comparison (at N = 1000 one Clarabel solve is timed and its iterations printed). Each
+//! solver's status and iteration count are printed once per size.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::{DMatrix, DVector};
@@ -61,6 +62,16 @@ fn bench_ne(c: &mut Criterion) {
         });
     }
     group.finish();
+    // Clarabel at N = 1000 takes about 20 s a solve: one solve, for its iteration count and a
+    // single wall-clock reading beside the dense method's benchmark above
+    let game = dense_game(1000);
+    let started = std::time::Instant::now();
+    let e = solve_with(&game, ViSolver::Clarabel).expect("solves");
+    describe(1000, &e);
+    eprintln!(
+        "N = 1000: Clarabel forced, one solve in {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
 }
 
 criterion_group!(benches, bench_ne);
