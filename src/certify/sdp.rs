@@ -109,6 +109,10 @@ fn settings(depth: SolveDepth) -> Result<clarabel::solver::DefaultSettings<f64>,
         .tol_feas(1e-7)
         .iterative_refinement_enable(depth == SolveDepth::Converged)
         .direct_solve_method("faer".to_string())
+        // one thread per solve: `certify` runs two solves at once (search::PROBES_PER_ROUND),
+        // and faer's own threads gain nothing on these KKT systems (measured: 2 threads for one
+        // solve were slower than 1); also keeps every solve's arithmetic the same on any machine
+        .max_threads(1)
         .chordal_decomposition_enable(true)
         .chordal_decomposition_merge_method(
             std::env::var("NSE_CHORDAL_MERGE").unwrap_or_else(|_| "clique_graph".into()),
