@@ -4,7 +4,8 @@
 //! For a rate γ the SDP of [`sdp`] looks for W ≻ 0, λ ≥ 0 (slope of the projection) and, in
 //! event mode, τ ≥ 0 (S-procedure for (no_trigger_con)) with Φ_γ ≺ 0 ([`lmi::build_phi`]);
 //! [`verify`] then proves W ≻ 0 and Φ_γ ≺ 0 from the binary64 numbers with a rounding-covering
-//! margin. Only a verified certificate counts; the best rate is found by bisection.
+//! margin. Only a verified certificate counts; the best rate is found by k-section
+//! ([`search`]), concurrently with the σ-scale search in event mode.
 //! Then ‖z(t)‖ ≤ √((λ_max(W)‖z(0)‖² + ζ Σδ_i(0)) / λ_min(W)) e^{−γt} along (c_x_dyn_et)–
 //! (c_y_dyn_et) under (ET_law), z = (x − x*, y − 1 ⊗ x*).
 
@@ -15,6 +16,7 @@ pub mod linear;
 pub mod lmi;
 #[cfg(feature = "sdp")]
 pub mod sdp;
+pub mod search;
 pub mod verify;
 
 use crate::config::Problem;
@@ -52,7 +54,8 @@ pub struct CertifyOptions {
     /// Also tabulate the certified rate over an (α, β) grid.
     pub grid: bool,
     pub structure: WStructure,
-    /// Bisection steps on γ.
+    /// Resolution of the rate search: the bracket ends at most ub·2^(−steps) wide, as after
+    /// `steps` halvings of [0, ub] (0: γ = 0 only).
     pub bisection_steps: usize,
     /// Target of the time-to-ε figure: ‖z(t)‖ ≤ ε for ‖z(0)‖ = 1.
     pub epsilon: f64,
@@ -79,8 +82,11 @@ pub const GRID_FACTORS: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
 /// Evidence of one verification.
 #[derive(Debug, Clone, Serialize)]
 pub struct Evidence {
-    /// The rate γ of the LMI.
+    /// The rate γ of the LMI that was checked.
     pub gamma: f64,
+    /// The γ the SDP was solved at: below `gamma` when the same (W, λ, τ) was re-checked at
+    /// a larger rate ([`search::extend_rate`]).
+    pub solved_at_gamma: f64,
     /// Clarabel's status for this γ (of the last run).
     pub solver_status: String,
     /// Iterations and seconds summed over the runs.
@@ -118,8 +124,11 @@ pub struct RateResult {
     /// Upper bound of any certificate: min over slope 0 and 1 loops of −spectral abscissa
     /// (and η/2 in event mode).
     pub rate_upper_bound: f64,
+    /// SDP solves of the rate search (each one or two Clarabel runs).
     pub sdp_solves: usize,
-    /// Evidence of the best verified γ, or of the last failure.
+    /// Clarabel's seconds summed over those solves (they run two at a time).
+    pub solver_seconds: f64,
+    /// Evidence of the best verified γ, or of the first failure.
     pub evidence: Option<Evidence>,
 }
 
@@ -169,6 +178,10 @@ pub struct CertifyReport {
     pub sigma_scale_max: Option<f64>,
     /// The configured σ_i (s = 1) is certified (event mode).
     pub sigma_configured_certified: Option<bool>,
+    /// SDP solves of the σ-scale search and Clarabel's seconds summed over them (event mode;
+    /// the verdict at s = 1 is the rate search's γ = 0 solve and not counted here).
+    pub sigma_scale_solves: Option<usize>,
+    pub sigma_scale_solver_seconds: Option<f64>,
     pub grid: Option<Vec<GridCell>>,
     pub players: usize,
     pub alpha: f64,
@@ -319,6 +332,7 @@ pub fn verify_solution(cp: &CertProblem, x: &[f64], gamma: f64) -> Evidence {
     let lambda_max_w_bound = w.iter().map(|v| v * v).sum::<f64>().sqrt() * (1.0 + 1e-9);
     Evidence {
         gamma,
+        solved_at_gamma: gamma,
         solver_status: String::new(),
         solver_iterations: 0,
         solver_seconds: 0.0,
@@ -358,20 +372,33 @@ pub fn proved_rate(cp: &CertProblem, ev: &Evidence) -> f64 {
 /// So no failure of the fast run is reported unless the converged run would report it too.
 #[cfg(feature = "sdp")]
 pub fn attempt(cp: &CertProblem, gamma: f64) -> Result<Evidence, Error> {
+    Ok(attempt_with_point(cp, gamma)?.evidence)
+}
+
+/// [`attempt`], also returning the solver's point (that of the run the evidence is about).
+#[cfg(feature = "sdp")]
+pub fn attempt_with_point(cp: &CertProblem, gamma: f64) -> Result<search::ProbeOutcome, Error> {
     let first = attempt_at_depth(cp, gamma, sdp::SolveDepth::FirstFeasible)?;
     if first.evidence.verified || first.primal_infeasible {
-        return Ok(first.evidence);
+        return Ok(search::ProbeOutcome {
+            evidence: first.evidence,
+            x: first.x,
+        });
     }
     let mut converged = attempt_at_depth(cp, gamma, sdp::SolveDepth::Converged)?;
     converged.evidence.solver_runs += first.evidence.solver_runs;
     converged.evidence.solver_iterations += first.evidence.solver_iterations;
     converged.evidence.solver_seconds += first.evidence.solver_seconds;
-    Ok(converged.evidence)
+    Ok(search::ProbeOutcome {
+        evidence: converged.evidence,
+        x: converged.x,
+    })
 }
 
 #[cfg(feature = "sdp")]
 struct Attempt {
     evidence: Evidence,
+    x: Vec<f64>,
     primal_infeasible: bool,
 }
 
@@ -392,6 +419,7 @@ fn attempt_at_depth(
     )
     .map_err(Error::Computation)?;
     let mut ev = verify_solution(cp, &out.x, gamma);
+    let x = out.x;
     ev.solver_status = out.status;
     ev.solver_iterations = out.iterations;
     ev.solver_seconds = out.solve_time;
@@ -399,12 +427,19 @@ fn attempt_at_depth(
     Ok(Attempt {
         primal_infeasible: out.primal_infeasible,
         evidence: ev,
+        x,
     })
 }
 
 /// Without the `sdp` feature there is no solver.
 #[cfg(not(feature = "sdp"))]
 pub fn attempt(_cp: &CertProblem, _gamma: f64) -> Result<Evidence, Error> {
+    Err(sdp_missing())
+}
+
+/// Without the `sdp` feature there is no solver.
+#[cfg(not(feature = "sdp"))]
+pub fn attempt_with_point(_cp: &CertProblem, _gamma: f64) -> Result<search::ProbeOutcome, Error> {
     Err(sdp_missing())
 }
 
@@ -415,46 +450,26 @@ pub fn sdp_missing() -> Error {
     )
 }
 
-/// The largest verified rate, by bisection on γ ∈ [0, upper bound]: γ = 0 first (nothing is
-/// certifiable when it fails, by monotonicity in γ), then `steps` halvings of the bracket.
+/// The largest verified rate: γ = 0 first (nothing is certifiable when it fails, by
+/// monotonicity in γ) beside a speculative probe at a quarter of the upper bound, then
+/// k-section of [verified rate, smallest failed γ] in rounds of [`search::PROBES_PER_ROUND`]
+/// concurrent solves until the bracket is at most ub·2^(−steps) wide: the resolution of
+/// `steps` halvings of [0, ub], as the plain bisection had.
 pub fn best_rate(cp: &CertProblem, steps: usize) -> Result<RateResult, Error> {
-    let ub = cp.rate_upper_bound();
-    let mut solves = 1;
-    let first = attempt(cp, 0.0)?;
-    if !first.verified {
-        return Ok(RateResult {
-            rate: None,
-            rate_upper_bound: ub,
-            sdp_solves: solves,
-            evidence: Some(first),
-        });
+    let mut rs = search::RateSearch::new(cp, steps);
+    search::run_rounds(&mut [&mut rs], None)?;
+    Ok(rate_result(rs))
+}
+
+fn rate_result(rs: search::RateSearch<'_>) -> RateResult {
+    let verified = rs.best.is_some();
+    RateResult {
+        rate: verified.then_some(rs.lo),
+        rate_upper_bound: rs.upper_bound,
+        sdp_solves: rs.solves,
+        solver_seconds: rs.solver_seconds,
+        evidence: if verified { rs.best } else { rs.first_failure },
     }
-    let mut best = first;
-    let (mut lo, mut hi) = (0.0, ub);
-    if ub.is_finite() && ub > 0.0 {
-        for _ in 0..steps {
-            let mid = 0.5 * (lo + hi);
-            let ev = attempt(cp, mid)?;
-            solves += 1;
-            if ev.verified {
-                // the margin of the certificate at mid proves a little more (proved_rate)
-                lo = proved_rate(cp, &ev).max(mid);
-                best = ev;
-                if lo >= hi {
-                    break;
-                }
-            } else {
-                hi = mid;
-            }
-        }
-    }
-    let rate = proved_rate(cp, &best).max(lo);
-    Ok(RateResult {
-        rate: Some(rate),
-        rate_upper_bound: ub,
-        sdp_solves: solves,
-        evidence: Some(best),
-    })
 }
 
 /// Time after which ‖z(t)‖ ≤ ε for ‖z(0)‖ = 1, from the verified bounds
@@ -507,77 +522,7 @@ fn cert_problem(
     CertProblem::new(sys, structure, sigma, alg.eta, k_delta)
 }
 
-/// Verified at γ = 0 (any positive rate) with σ_i·s.
-fn sigma_ok(
-    problem: &Problem,
-    m: &DMatrix<f64>,
-    s: f64,
-    structure: WStructure,
-) -> Result<bool, Error> {
-    let alg = &problem.algorithm;
-    let cp = cert_problem(
-        problem,
-        m,
-        alg.alpha,
-        alg.beta,
-        CertifyMode::Event,
-        s,
-        structure,
-    );
-    Ok(attempt(&cp, 0.0)?.verified)
-}
-
-/// Relative resolution of the σ-scale search: it stops once the bracket (lo verified, hi not)
-/// has hi ≤ (1 + `SIGMA_SCALE_RTOL`)·lo, so the reported scale is within 5 % of the boundary
-/// the solver sees.
-pub const SIGMA_SCALE_RTOL: f64 = 0.05;
-
-/// Largest verified scale s of the configured σ_i, given the verdict at s = 1 (the γ = 0 solve
-/// of [`best_rate`] in event mode is exactly that problem, so it is not solved again).
-/// Feasibility is monotone in s (the τ_i σ_i s ‖…‖² term is positive semidefinite), so a
-/// bracket found by doubling or quartering is bisected geometrically.
-fn sigma_scale_max(
-    problem: &Problem,
-    m: &DMatrix<f64>,
-    structure: WStructure,
-    configured: bool,
-) -> Result<Option<f64>, Error> {
-    let (mut lo, mut hi);
-    if configured {
-        lo = 1.0;
-        hi = 2.0;
-        while sigma_ok(problem, m, hi, structure)? {
-            lo = hi;
-            hi *= 2.0;
-            if hi > 1024.0 {
-                return Ok(Some(lo));
-            }
-        }
-    } else {
-        hi = 1.0;
-        lo = 0.5;
-        loop {
-            if sigma_ok(problem, m, lo, structure)? {
-                break;
-            }
-            hi = lo;
-            lo *= 0.25;
-            if lo < 1e-4 {
-                return Ok(None);
-            }
-        }
-    }
-    // from a ratio of 4 this takes 5 steps (ratio 4^(1/32) ≈ 1.044), from 2 four
-    while hi > (1.0 + SIGMA_SCALE_RTOL) * lo {
-        let mid = (lo * hi).sqrt();
-        if sigma_ok(problem, m, mid, structure)? {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    Ok(Some(lo))
-}
+pub use search::SIGMA_SCALE_RTOL;
 
 /// Runs `nse-check certify`.
 pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyReport, Error> {
@@ -607,20 +552,54 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
         1.0,
         options.structure,
     );
-    let rate_result = best_rate(&cp, options.bisection_steps)?;
+    // the rate search's first round: γ = 0 at the configured σ_i (s = 1), the σ search's verdict
+    let mut rs = search::RateSearch::new(&cp, options.bisection_steps);
+    search::run_rounds(&mut [&mut rs], Some(1))?;
+    let sigma_at = |s: f64| {
+        cert_problem(
+            problem,
+            &m,
+            alg.alpha,
+            alg.beta,
+            CertifyMode::Event,
+            s,
+            options.structure,
+        )
+    };
+    let mut sigma_search = (options.mode == CertifyMode::Event && options.sigma_scale)
+        .then(|| search::SigmaSearch::new(&sigma_at, rs.zero_point.as_deref()));
+    // then both searches at once, sharing the round's solves; after each round the σ search
+    // re-checks the rate search's new certificates at γ = 0 (no solve)
+    match sigma_search.as_mut() {
+        Some(ss) => loop {
+            let more = search::run_rounds(&mut [&mut rs, &mut *ss], Some(1))?;
+            for x in rs.take_verified() {
+                ss.offer(&x);
+            }
+            if !more {
+                break;
+            }
+        },
+        None => {
+            search::run_rounds(&mut [&mut rs], None)?;
+        }
+    }
+    let configured = rs.zero_point.is_some();
+    let rate_result = rate_result(rs);
     let delta_sum0 = alg.delta0 * n as f64;
     let time_to_epsilon = match (&rate_result.rate, &rate_result.evidence) {
         (Some(r), Some(ev)) => time_to_epsilon(ev, *r, options.epsilon, delta_sum0, alg.eta),
         _ => None,
     };
-    let (sigma_scale_max, sigma_configured_certified) =
-        if options.mode == CertifyMode::Event && options.sigma_scale {
-            // best_rate's first solve is γ = 0 at the configured σ_i (s = 1)
-            let configured = rate_result.rate.is_some();
-            let s = sigma_scale_max(problem, &m, options.structure, configured)?;
-            (s, Some(configured))
-        } else {
-            (None, None)
+    let (sigma_scale_max, sigma_configured_certified, sigma_scale_solves, sigma_scale_seconds) =
+        match &sigma_search {
+            Some(ss) => (
+                ss.result(),
+                Some(configured),
+                Some(ss.solves),
+                Some(ss.solver_seconds),
+            ),
+            None => (None, None, None, None),
         };
     let grid = if options.grid {
         let mut cells = Vec::new();
@@ -650,6 +629,8 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
         epsilon: options.epsilon,
         sigma_scale_max,
         sigma_configured_certified,
+        sigma_scale_solves,
+        sigma_scale_solver_seconds: sigma_scale_seconds,
         grid,
         players: n,
         alpha: alg.alpha,
