@@ -54,16 +54,44 @@ pub fn render_certify(r: &CertifyReport) -> String {
         },
         fmt_num(rr.rate_upper_bound)
     );
-    let _ = writeln!(out, "  SDP solves: {}", rr.sdp_solves);
+    let _ = match r.sigma_scale_solves {
+        Some(k) => writeln!(
+            out,
+            "  SDP solves: {} for the rate, {} for the sigma scale (two at a time; solver time {:.1} s + {:.1} s)",
+            rr.sdp_solves,
+            k,
+            rr.solver_seconds,
+            r.sigma_scale_solver_seconds.unwrap_or(0.0)
+        ),
+        None => writeln!(
+            out,
+            "  SDP solves: {} (two at a time; solver time {:.1} s)",
+            rr.sdp_solves, rr.solver_seconds
+        ),
+    };
     if let Some(ev) = &rr.evidence {
         let _ = writeln!(
             out,
-            "  evidence at gamma = {}: solver {} ({} iterations, {:.2} s)",
+            "  evidence at gamma = {}: {} solver run{} ({} iterations, {:.2} s)",
             fmt_num(ev.gamma),
-            ev.solver_status,
+            ev.solver_runs,
+            if ev.solver_runs == 1 { "" } else { "s" },
             ev.solver_iterations,
             ev.solver_seconds
         );
+        let _ = writeln!(
+            out,
+            "    solver: {}",
+            solver_status_words(&ev.solver_status, ev.solver_runs)
+        );
+        if ev.solved_at_gamma != ev.gamma {
+            let _ = writeln!(
+                out,
+                "    (SDP solved at gamma = {}; the same W, lambda, tau re-checked at gamma = {})",
+                fmt_num(ev.solved_at_gamma),
+                fmt_num(ev.gamma)
+            );
+        }
         let _ = writeln!(
             out,
             "    lambda_min(W) ~ {}  proved W >= {} I;  lambda_min(-Phi) ~ {}  proved -Phi >= {} I",
@@ -181,4 +209,31 @@ pub fn render_certify(r: &CertifyReport) -> String {
     }
     let _ = writeln!(out, "\n({:.1} s)", r.seconds);
     out
+}
+
+/// Clarabel's status (of the last run for this γ) in words. The check below it, not this
+/// status, decides whether the certificate holds.
+fn solver_status_words(status: &str, runs: u32) -> String {
+    let what = match status {
+        "stopped_at_feasible_iterate" => {
+            "stopped early at its first iterate feasible enough to be checked (no need to converge: the check decides)"
+        }
+        "solved" => "converged",
+        "almost_solved" => "converged to reduced accuracy",
+        "primal_infeasible" => "found the LMI infeasible at this rate",
+        "almost_primal_infeasible" => "found the LMI infeasible at this rate (reduced accuracy)",
+        "dual_infeasible" | "almost_dual_infeasible" => "reported the problem unbounded",
+        "max_iterations" => "hit its iteration limit",
+        "max_time" => "hit its time limit",
+        "numerical_error" => "stopped on a numerical error",
+        "insufficient_progress" => "stopped making progress",
+        _ => "did not finish",
+    };
+    let mut words = format!("Clarabel {what} [{status}]");
+    if runs > 1 {
+        words.push_str(
+            "; the first, early-stopped run's point did not pass the check, so a converged run followed",
+        );
+    }
+    words
 }
