@@ -171,6 +171,90 @@ mod with_sdp {
         assert!((1..=2).contains(&ev.solver_runs));
     }
 
+    /// The searches run two SDPs at a time, but which probes a round solves depends only on
+    /// earlier outcomes: the same certificate comes out with one thread as with two, and twice
+    /// in a row (bit for bit).
+    #[test]
+    fn results_do_not_depend_on_threads_or_timing() {
+        let p = example();
+        let opts = CertifyOptions {
+            bisection_steps: 5,
+            ..Default::default()
+        };
+        let key = |r: &nse_check::certify::CertifyReport| {
+            (
+                r.rate.map(f64::to_bits),
+                r.sigma_scale_max.map(f64::to_bits),
+                r.rate_result.sdp_solves,
+                r.sigma_scale_solves,
+            )
+        };
+        let two = certify(&p, &opts).unwrap();
+        let again = certify(&p, &opts).unwrap();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| certify(&p, &opts).unwrap());
+        assert_eq!(key(&two), key(&again));
+        assert_eq!(key(&two), key(&one));
+        assert!(two.sigma_scale_solves.unwrap() > 0);
+    }
+
+    /// An extended certificate is the solver's point re-checked at a larger γ: it verifies
+    /// there from scratch, and proves more than the margin of the point at its own γ.
+    #[test]
+    fn extended_certificate_verifies_at_the_larger_rate() {
+        use nse_check::certify::search::extend_rate;
+        use nse_check::certify::{attempt_with_point, proved_rate, verify_solution};
+        let p = example();
+        let (m, _) = nse_check::game::PseudoGradient::affine(&p.game.cost).unwrap();
+        let alg = &p.algorithm;
+        let sys = LqSystem::new(m, &p.network, alg.alpha, alg.beta);
+        let cp = CertProblem::new(sys, WStructure::Star, None, alg.eta, k_delta(5));
+        let out = attempt_with_point(&cp, 0.0).unwrap();
+        assert!(out.evidence.verified, "{:?}", out.evidence.failure);
+        let margin_rate = proved_rate(&cp, &out.evidence);
+        let ext = extend_rate(&cp, &out.x, out.evidence.clone());
+        assert!(ext.verified);
+        assert_eq!(ext.solved_at_gamma, 0.0);
+        assert!(ext.gamma > margin_rate, "{} vs {margin_rate}", ext.gamma);
+        assert!(verify_solution(&cp, &out.x, ext.gamma).verified);
+        // never above what any certificate can reach
+        assert!(ext.gamma < cp.rate_upper_bound());
+    }
+
+    /// The text report says how many solver runs the certificate took and what Clarabel's
+    /// status means.
+    #[test]
+    fn report_shows_solver_runs_and_status_in_words() {
+        let p = example();
+        let r = certify(
+            &p,
+            &CertifyOptions {
+                mode: CertifyMode::Continuous,
+                bisection_steps: 3,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let text = nse_check::report::render_certify(&r);
+        let ev = r.rate_result.evidence.as_ref().unwrap();
+        let runs = format!(
+            "{} solver run{}",
+            ev.solver_runs,
+            if ev.solver_runs == 1 { "" } else { "s" }
+        );
+        assert!(text.contains(&runs), "{text}");
+        assert!(text.contains("solver: Clarabel "), "{text}");
+        if ev.solver_status == "stopped_at_feasible_iterate" {
+            assert!(
+                text.contains("first iterate feasible enough to be checked"),
+                "{text}"
+            );
+        }
+    }
+
     /// With no constraint active (w = v) and continuous communication, the certificate is the
     /// Lyapunov inequality of the linear loop, so bisection must approach −(spectral abscissa):
     /// within 2 % with a full W (12 bisection steps resolve 0.025 %).
