@@ -1,11 +1,14 @@
 //! `nse-check certify` timings (issue #6 bars: N = 5 under 5 s, N = 10 under 60 s).
 //! Run: `cargo bench --features sdp --bench certify`.
 //!
-//! `n5_*` and `n10_continuous`: one iteration is the rate certificate of one configuration, SDP
-//! solves at γ = 0 and then `STEPS` bisection steps, every candidate verified a posteriori (no
-//! σ-scale search, no grid). `n10_event_certify`: one iteration is the whole default
-//! `nse-check certify <file>` (event mode: `best_rate`, then the σ-scale search, then the
-//! comparison), as the command line runs it.
+//! `n5_*` and `n10_continuous`: one iteration is the rate certificate of one configuration
+//! (`best_rate`: γ = 0, then k-section to the resolution of `STEPS` halvings, two SDP solves per
+//! round, every candidate verified a posteriori; no σ-scale search, no grid).
+//! `n10_event_certify*`: one iteration is the whole default `nse-check certify <file>` (event
+//! mode: the rate search and the σ-scale search sharing each round's two solves, then the
+//! comparison), as the command line runs it; `n10_event_certify` with σ_i = 0.8/d_i (not
+//! certifiable: γ = 0 fails and only the σ search runs), `n10_event_certify_certifiable` with
+//! σ_i = 0.1/d_i (certified: both searches run to the end).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nse_check::certify::lmi::{LqSystem, WStructure};
@@ -19,8 +22,9 @@ use std::time::Duration;
 
 const STEPS: usize = 8;
 
-/// N players, M_ij = q_i (1 + [i = j]) with q_i = 1 + i/10, ring + chords, α = 0.05, β = 3.
-fn generated(n: usize) -> Problem {
+/// N players, M_ij = q_i (1 + [i = j]) with q_i = 1 + i/10, ring + chords, α = 0.05, β = 3,
+/// trigger thresholds `sigma` (e.g. "0.8/d_in").
+fn generated(n: usize, sigma: &str) -> Problem {
     let m: Vec<String> = (0..n)
         .map(|i| {
             let q = 1.0 + 0.1 * i as f64;
@@ -40,10 +44,11 @@ fn generated(n: usize) -> Problem {
         edges.push(format!("[{}, {}]", (i + 2) % n + 1, i + 1));
     }
     let text = format!(
-        "[game]\nlower = 0.0\nupper = 16.0\n[game.cost]\nmodel = \"linear_quadratic\"\nmatrix = [{}]\noffset = [{}]\n[graph]\nedges = [{}]\n[algorithm]\nalpha = 0.05\nbeta = 3.0\nsigma = \"0.8/d_in\"\neta = 10.0\nkappa = 1.075\nc = 1.0\na = 0.05\n",
+        "[game]\nlower = 0.0\nupper = 16.0\n[game.cost]\nmodel = \"linear_quadratic\"\nmatrix = [{}]\noffset = [{}]\n[graph]\nedges = [{}]\n[algorithm]\nalpha = 0.05\nbeta = 3.0\nsigma = \"{}\"\neta = 10.0\nkappa = 1.075\nc = 1.0\na = 0.05\n",
         m.join(", "),
         b.join(", "),
-        edges.join(", ")
+        edges.join(", "),
+        sigma
     );
     Problem::from_toml_str(&text).expect("generated game is valid")
 }
@@ -75,7 +80,7 @@ fn benches(c: &mut Criterion) {
     g.bench_function("n5_example_event", |b| {
         b.iter(|| best_rate(&n5e, STEPS).expect("solve"))
     });
-    let p10 = generated(10);
+    let p10 = generated(10, "0.8/d_in");
     let n10c = cert(&p10, CertifyMode::Continuous, 1.0);
     g.bench_function("n10_continuous", |b| {
         b.iter(|| best_rate(&n10c, STEPS).expect("solve"))
@@ -85,6 +90,15 @@ fn benches(c: &mut Criterion) {
     assert_eq!(defaults.mode, CertifyMode::Event);
     g.bench_function("n10_event_certify", |b| {
         b.iter(|| certify_command(&p10, &defaults).expect("certify"))
+    });
+    // σ_i = 0.1/d_i are certifiable: the whole rate search runs beside the σ-scale search
+    let p10c = generated(10, "0.1/d_in");
+    g.bench_function("n10_event_certify_certifiable", |b| {
+        b.iter(|| {
+            let r = certify_command(&p10c, &defaults).expect("certify");
+            assert!(r.verified);
+            r
+        })
     });
     g.finish();
 }
