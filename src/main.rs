@@ -55,7 +55,7 @@ enum Command {
         /// Free entries of the Lyapunov matrix W (star: chordal, scales; full: dense, N <= 5).
         #[arg(long, value_enum, default_value_t = WStructure::Star)]
         structure: WStructure,
-        /// Bisection steps on the rate.
+        /// Resolution of the rate search: it stops at (upper bound)/2^steps.
         #[arg(long, default_value_t = 8)]
         steps: usize,
         /// Report the time after which ||z(t)|| <= epsilon for ||z(0)|| = 1.
