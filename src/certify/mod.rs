@@ -274,6 +274,24 @@ impl CertProblem {
     }
 }
 
+/// Φ_γ evaluated at the solver's `values` with its rounding-error bound ρ (verify::EvalSink).
+pub(crate) fn phi_with_rounding(
+    cp: &CertProblem,
+    values: &[f64],
+    gamma: f64,
+) -> (DMatrix<f64>, f64) {
+    let mut sink = verify::EvalSink::new(&cp.vars, values, cp.layout().dim());
+    build_phi_with(
+        &cp.sys,
+        &cp.vars,
+        gamma,
+        cp.event.as_ref(),
+        cp.projection,
+        &mut sink,
+    );
+    sink.finish()
+}
+
 /// Verifies a floating-point solution at rate γ (see [`verify`]). Pure: no solver involved.
 pub fn verify_solution(cp: &CertProblem, x: &[f64], gamma: f64) -> Evidence {
     let vars = &cp.vars;
@@ -298,17 +316,7 @@ pub fn verify_solution(cp: &CertProblem, x: &[f64], gamma: f64) -> Evidence {
             w_check.failed_at
         ));
     }
-    let dim = cp.layout().dim();
-    let mut sink = verify::EvalSink::new(vars, &values, dim);
-    build_phi_with(
-        &cp.sys,
-        vars,
-        gamma,
-        cp.event.as_ref(),
-        cp.projection,
-        &mut sink,
-    );
-    let (phi, rho) = sink.finish();
+    let (phi, rho) = phi_with_rounding(cp, &values, gamma);
     let neg_phi = -phi;
     let lambda_min_neg_phi = verify::lambda_min(&neg_phi);
     let phi_check = verify::is_positive_definite(&neg_phi, rho, 0.5 * lambda_min_neg_phi);

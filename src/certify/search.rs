@@ -16,8 +16,7 @@
 // `!(x > 0.0)` on purpose: a NaN must fail every check, never pass one.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::lmi::build_phi_with;
-use super::{proved_rate, verify, verify_solution, CertProblem, Evidence};
+use super::{proved_rate, verify_solution, CertProblem, Evidence};
 use crate::Error;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -169,16 +168,7 @@ fn phi_float(cp: &CertProblem, x: &[f64], gamma: f64) -> DMatrix<f64> {
             *v = 0.0;
         }
     }
-    let mut sink = verify::EvalSink::new(vars, &values, cp.layout().dim());
-    build_phi_with(
-        &cp.sys,
-        vars,
-        gamma,
-        cp.event.as_ref(),
-        cp.projection,
-        &mut sink,
-    );
-    sink.finish().0
+    super::phi_with_rounding(cp, &values, gamma).0
 }
 
 /// A verified certificate `x` at γ = `ev.gamma` also holds at γ + d as long as
