@@ -292,16 +292,22 @@ pub(crate) fn phi_with_rounding(
     sink.finish()
 }
 
-/// Verifies a floating-point solution at rate γ (see [`verify`]). Pure: no solver involved.
-pub fn verify_solution(cp: &CertProblem, x: &[f64], gamma: f64) -> Evidence {
-    let vars = &cp.vars;
+/// The solver's point with negative (or NaN) multipliers λ, τ set to 0: a negative multiplier
+/// would break the S-procedure, and Φ is always recomputed from these values.
+pub(crate) fn clamped_multipliers(cp: &CertProblem, x: &[f64]) -> Vec<f64> {
     let mut values = x.to_vec();
-    // negative multipliers would break the S-procedure: clamp (Φ is recomputed from these)
-    for v in values.iter_mut().skip(vars.w_pairs.len()) {
+    for v in values.iter_mut().skip(cp.vars.w_pairs.len()) {
         if !(*v >= 0.0) {
             *v = 0.0;
         }
     }
+    values
+}
+
+/// Verifies a floating-point solution at rate γ (see [`verify`]). Pure: no solver involved.
+pub fn verify_solution(cp: &CertProblem, x: &[f64], gamma: f64) -> Evidence {
+    let vars = &cp.vars;
+    let values = clamped_multipliers(cp, x);
     let mut failure = Vec::new();
     let finite = values.iter().all(|v| v.is_finite());
     if !finite {

@@ -161,14 +161,7 @@ fn gevp_step(a: &DMatrix<f64>, delta: &DMatrix<f64>) -> Option<f64> {
 /// Φ_γ of `cp` at the values `x` (floating point; negative multipliers clamped as in
 /// [`verify_solution`]).
 fn phi_float(cp: &CertProblem, x: &[f64], gamma: f64) -> DMatrix<f64> {
-    let vars = &cp.vars;
-    let mut values = x.to_vec();
-    for v in values.iter_mut().skip(vars.w_pairs.len()) {
-        if !(*v >= 0.0) {
-            *v = 0.0;
-        }
-    }
-    super::phi_with_rounding(cp, &values, gamma).0
+    super::phi_with_rounding(cp, &super::clamped_multipliers(cp, x), gamma).0
 }
 
 /// A verified certificate `x` at γ = `ev.gamma` also holds at γ + d as long as
