@@ -179,15 +179,15 @@ fn solve_affine_vi(
 ) -> Result<AffineSolution, EquilibriumError> {
     let sym = check_monotone(m)?;
     if let Some((lower, upper)) = polish_box {
-        let proper = (0..lower.len())
-            .all(|i| lower[i].is_finite() && upper[i].is_finite() && lower[i] < upper[i]);
         let dense = match choice {
-            ViSolver::Auto => proper && m.nrows() >= DENSE_FROM,
+            ViSolver::Auto => m.nrows() >= DENSE_FROM,
             ViSolver::Clarabel => false,
             ViSolver::DenseIpm => true,
         };
         if dense {
-            match solve_dense(m, b, lower, upper, proper) {
+            // a box the dense method cannot take (an infinite or a degenerate bound) is one of
+            // its failures, so `Auto` falls back to Clarabel for it like for any other
+            match solve_dense(m, b, lower, upper) {
                 Ok(s) => return Ok(s),
                 Err(e) if choice == ViSolver::DenseIpm => return Err(e),
                 Err(_) => {} // Clarabel below
@@ -204,13 +204,14 @@ fn solve_dense(
     b: &DVector<f64>,
     lower: &DVector<f64>,
     upper: &DVector<f64>,
-    proper: bool,
 ) -> Result<AffineSolution, EquilibriumError> {
     let failed = |status: String, iterations| EquilibriumError::Solver {
         solver: "the dense interior-point method",
         status,
         iterations,
     };
+    let proper = (0..lower.len())
+        .all(|i| lower[i].is_finite() && upper[i].is_finite() && lower[i] < upper[i]);
     if !proper {
         return Err(failed(
             "needs finite bounds with lower < upper for every player".into(),
