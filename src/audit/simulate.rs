@@ -8,9 +8,7 @@ use crate::sim::metrics::{
     verdict_tail_missing, Envelope, Grid, PlayerStats, RunFailure, SampledRun, Series, Spread,
     Verdict, VerdictStatus, XiEffect, Zeno,
 };
-use crate::sim::{
-    monte_carlo, setup, trigger, Reduction, RunOutput, RunSetup, SimError, SimOptions,
-};
+use crate::sim::{monte_carlo, setup, Reduction, RunOutput, RunSetup, SimError, SimOptions};
 use crate::theorem::Theorems;
 use nalgebra::DVector;
 use serde::Serialize;
@@ -314,16 +312,9 @@ fn check_work(
     what: &str,
 ) -> Result<(), SimError> {
     let sim = problem.simulation.as_ref().ok_or(SimError::NoSimulation)?;
-    let n = problem.players();
     let law_runs: f64 = laws
         .iter()
-        .map(|&k| {
-            if trigger::law_for(k, &problem.algorithm, n).is_random() {
-                runs.max(1) as f64
-            } else {
-                1.0
-            }
-        })
+        .map(|&k| k.runs_needed(runs as u64) as f64)
         .sum();
     let steps = law_runs * setup.checks as f64 * setup.steps_per_check as f64;
     let detail = format!(

@@ -301,19 +301,9 @@ pub fn estimate(sizes: &Sizes, work: &Workload) -> Estimate {
                         ),
                     ));
                 }
-                let runs = runs.unwrap_or(sim.runs) as f64;
+                let runs = runs.unwrap_or(sim.runs);
                 let laws = laws.clone().unwrap_or_else(|| vec![sim.trigger]);
-                // a law without randomness is run once (see sim::monte_carlo)
-                let law_runs: f64 = laws
-                    .iter()
-                    .map(|&k| {
-                        if k == TriggerKind::Stochastic {
-                            runs
-                        } else {
-                            1.0
-                        }
-                    })
-                    .sum();
+                let law_runs: f64 = laws.iter().map(|&k| k.runs_needed(runs) as f64).sum();
                 steps = Some(law_runs * sim.checks * sim.steps_per_check);
                 steps_detail = Some(format!(
                     "{} runs × {} checks × {} steps per check",

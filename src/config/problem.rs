@@ -52,6 +52,16 @@ impl TriggerKind {
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
+
+    /// The Monte Carlo runs the law needs out of `runs` asked for: only the stochastic law draws
+    /// random numbers (ξ_i of (ET_law)); every other law gives the same run each time, so it is
+    /// run once. The one rule for the simulator, its work check and the memory estimate.
+    pub fn runs_needed(self, runs: u64) -> u64 {
+        match self {
+            TriggerKind::Stochastic => runs.max(1),
+            _ => 1,
+        }
+    }
 }
 
 /// How ξ_i(t) ∈ (a, 1) of (ET_law) is drawn.
@@ -236,4 +246,19 @@ pub fn read_game_text(path: &Path, limits: &Limits) -> Result<String, ConfigErro
         ),
     })?;
     Ok(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TriggerKind;
+
+    #[test]
+    fn only_the_stochastic_law_is_run_more_than_once() {
+        for k in TriggerKind::ALL {
+            let want = if k == TriggerKind::Stochastic { 7 } else { 1 };
+            assert_eq!(k.runs_needed(7), want, "{}", k.name());
+            // `runs = 0` still runs the law once
+            assert_eq!(k.runs_needed(0), 1, "{}", k.name());
+        }
+    }
 }

@@ -230,8 +230,7 @@ pub fn monte_carlo(
     record: bool,
 ) -> (Reduction, RunOutput) {
     let n = problem.players();
-    let random = trigger::law_for(kind, &problem.algorithm, n).is_random();
-    let runs = if random { runs.max(1) } else { 1 };
+    let runs = kind.runs_needed(runs as u64) as usize;
     let bar = if progress && std::io::stderr().is_terminal() {
         let pb = indicatif::ProgressBar::new(runs as u64);
         pb.set_message(kind.name());

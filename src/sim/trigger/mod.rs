@@ -72,11 +72,6 @@ pub trait TriggerLaw: Send {
 
     /// γ_i(t) at a check.
     fn decide(&mut self, i: usize, input: &CheckInput, rng: &mut ChaCha8Rng) -> Decision;
-
-    /// Whether runs differ from each other (a law that draws no random number needs one run).
-    fn is_random(&self) -> bool {
-        false
-    }
 }
 
 /// The law `kind` with the parameters of `algorithm`.

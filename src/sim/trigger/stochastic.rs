@@ -129,10 +129,6 @@ impl TriggerLaw for Stochastic {
             scaled_rho: (r > 0.0 && scale > 0.0).then(|| r / scale),
         }
     }
-
-    fn is_random(&self) -> bool {
-        true
-    }
 }
 
 #[cfg(test)]
