@@ -24,6 +24,9 @@ use clap::builder::PossibleValue;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
+mod tune;
+pub use tune::{TuneArgs, TuneRequest};
+
 /// The largest `--steps` of `certify`: the rate search stops at (upper bound)/2^40, far below
 /// any rounding the verification can resolve.
 pub const MAX_BISECTION_STEPS: u64 = 40;
@@ -186,6 +189,14 @@ pub enum Command {
         #[command(flatten)]
         explore: ExploreArgs,
     },
+    /// The certified alpha, beta, sigma_i that talk the least (least mean communication rate
+    /// in a short simulation), with a Pareto table of certified rate against communication.
+    Tune {
+        #[command(flatten)]
+        input: Input,
+        #[command(flatten)]
+        tune: TuneArgs,
+    },
     /// Joins the outputs of `sweep --shard I/N` (CSV or JSON lines) into the output of the
     /// whole sweep, byte for byte.
     Merge {
@@ -249,6 +260,8 @@ pub enum SchemaOf {
     Simulate,
     Compare,
     Certify,
+    Robust,
+    Tune,
 }
 
 /// The flags of `simulate` and `compare`.
@@ -343,7 +356,7 @@ fn parse_count(text: &str) -> Result<u64, String> {
 }
 
 /// A whole number ≥ 1 from a flag (`--runs`, `--threads`).
-fn parse_positive_count(text: &str) -> Result<u64, String> {
+pub(crate) fn parse_positive_count(text: &str) -> Result<u64, String> {
     match parse_count(text) {
         Ok(0) => Err("must be a whole number ≥ 1, got 0".into()),
         Ok(v) => Ok(v),
@@ -360,6 +373,7 @@ pub enum Request {
     Compare(CompareOptions),
     Robust(RobustOptions),
     Sweep(SweepOptions),
+    Tune(TuneRequest),
     Merge(Vec<PathBuf>),
     /// `nse-check schema COMMAND`: no game file.
     Schema(SchemaOf),
@@ -397,7 +411,8 @@ impl Command {
             | Command::Simulate { input, .. }
             | Command::Compare { input, .. }
             | Command::Robust { input, .. }
-            | Command::Sweep { input, .. } => Some(input),
+            | Command::Sweep { input, .. }
+            | Command::Tune { input, .. } => Some(input),
             Command::Merge { .. } | Command::Schema { .. } => None,
         }
     }
@@ -454,6 +469,7 @@ impl Command {
                 shard: shard.unwrap_or(Shard::WHOLE),
                 assess: explore.options(limits)?,
             }),
+            Command::Tune { tune, .. } => Request::Tune(tune.request(limits)?),
             Command::Merge { files } => Request::Merge(files.clone()),
             Command::Bounds {
                 p_strategy,
@@ -526,6 +542,7 @@ impl Command {
             Command::Bounds { .. }
             | Command::Robust { .. }
             | Command::Sweep { .. }
+            | Command::Tune { .. }
             | Command::Merge { .. } => Workload::Bounds,
             Command::Schema { .. } => Workload::Problem,
             Command::Ne { .. } => Workload::Ne,

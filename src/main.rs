@@ -80,6 +80,15 @@ fn run(cli: Cli) -> Result<i32, Stop> {
             &audit::explore::robust::robust(&text, &input.sets, &problem, &options)?,
             json,
         ),
+        Request::Tune(request) => {
+            use audit::explore::{tune, tune_write};
+            let mut r = tune::tune(&text, &input.sets, &problem, &request.options)?;
+            if let (Some(path), true) = (&request.write, r.certified) {
+                tune_write::write(&text, &r, path, request.force, &limits)?;
+                r.written = Some(path.display().to_string());
+            }
+            emit(&r, json)
+        }
         Request::Sweep(options) => {
             use audit::explore::sweep;
             let rows = sweep::sweep(&text, &input.sets, &options)?;

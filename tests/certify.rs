@@ -331,11 +331,22 @@ mod with_sdp {
     /// On random small games with box constraints a verified rate never exceeds the decay seen
     /// in simulation (own RK4 of the continuous-mode algorithm; the event-triggered simulator of
     /// issue #4 is not used), and the whole trajectory respects the certified envelope
-    /// ‖z(t)‖ ≤ √(λ_max(W)/λ_min(W)) ‖z(0)‖ e^{−γt}.
+    /// ‖z(t)‖ ≤ √(λ_max(W)/λ_min(W)) ‖z(0)‖ e^{−γt}. The digraphs are drawn by
+    /// [`nse_check::testing::strongly_connected_digraphs`] (every shape, weighted or not), so
+    /// digraphs without a Hamiltonian cycle (a bidirectional star on 3 players) are among them.
     #[test]
     fn random_cases_verified_rate_never_exceeds_simulated_decay() {
+        use proptest::strategy::{Strategy, ValueTree};
+        use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
         let mut rng = ChaCha8Rng::seed_from_u64(2024);
+        // a fixed seed: the same 8 digraphs every run, 3 of the 4 on 3 players without a
+        // Hamiltonian cycle
+        let mut runner = TestRunner::new_with_rng(
+            Config::default(),
+            TestRng::from_seed(RngAlgorithm::ChaCha, &[5; 32]),
+        );
         let mut verified_cases = 0;
+        let mut non_hamiltonian = 0;
         for case in 0..8 {
             let n = 2 + case % 2;
             let m = DMatrix::from_fn(n, n, |i, j| {
@@ -350,7 +361,13 @@ mod with_sdp {
             let b = -(&m * &target);
             let alpha = 0.05 + 0.5 * rng.random::<f64>();
             let beta = 0.5 + 2.5 * rng.random::<f64>();
-            let g = ring_with_chords(n);
+            let g = nse_check::testing::strongly_connected_digraphs(n..=n)
+                .new_tree(&mut runner)
+                .expect("a digraph")
+                .current();
+            if !hamiltonian(&g) {
+                non_hamiltonian += 1;
+            }
             let game = lq_game(&m, &b, 0.0, 10.0);
             let sys = LqSystem::new(m.clone(), &g, alpha, beta);
             let cp = CertProblem::new(sys.clone(), WStructure::Star, None, 10.0, k_delta(n));
@@ -385,5 +402,32 @@ mod with_sdp {
             verified_cases >= 3,
             "only {verified_cases} of 8 cases certified"
         );
+        assert!(
+            non_hamiltonian >= 1,
+            "no digraph without a Hamiltonian cycle among the 8"
+        );
+    }
+
+    /// A directed cycle through every node (brute force over orders: N ≤ 3 here).
+    fn hamiltonian(g: &Digraph) -> bool {
+        let n = g.players();
+        let a = g.adjacency();
+        let mut order: Vec<usize> = (0..n).collect();
+        let closes = |o: &[usize]| (0..n).all(|k| a[(o[(k + 1) % n], o[k])] > 0.0);
+        permutations(&mut order, 1, &closes)
+    }
+
+    fn permutations(o: &mut Vec<usize>, k: usize, closes: &dyn Fn(&[usize]) -> bool) -> bool {
+        if k == o.len() {
+            return closes(o);
+        }
+        for j in k..o.len() {
+            o.swap(k, j);
+            if permutations(o, k + 1, closes) {
+                return true;
+            }
+            o.swap(k, j);
+        }
+        false
     }
 }

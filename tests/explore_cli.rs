@@ -195,3 +195,257 @@ fn sweep_of_sigma_by_beta_on_the_example_and_its_shards_merge_to_the_same_bytes(
     assert_eq!(code, 2);
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
 }
+
+/// The example checked every 2e-5 (the theorem's h_max on it is about 3e-5 at best), over a
+/// short horizon.
+const FAST_CHECKS: [&str; 6] = [
+    "--set",
+    "simulation.check_period=0.00002",
+    "--set",
+    "simulation.step=0.00002",
+    "--set",
+    "simulation.horizon=0.05",
+];
+
+#[test]
+fn tune_on_the_example_returns_a_certified_configuration_that_bounds_holds_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tuned.toml");
+    let out_s = out.to_str().unwrap();
+    let mut args = vec!["tune", EX, "--json", "--runs", "2", "--write", out_s];
+    args.extend(FAST_CHECKS);
+    let (code, out_text, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(out_text.starts_with("{\n  \"schema_version\": 1,\n"));
+    let r: Value = serde_json::from_str(&out_text).unwrap();
+    assert_eq!(r["certified"], true);
+    assert_eq!(r["certificate"], "theorem");
+    let p = &r["parameters"];
+    assert!(p["alpha"].as_f64().unwrap() > 0.0);
+    assert!(p["beta"].as_f64().unwrap() > 0.0);
+    assert_eq!(p["sigma"].as_array().unwrap().len(), 5);
+    assert_eq!(p["check_period"], 0.00002);
+    assert!(r["rate"].as_f64().unwrap() > 0.0);
+    let gamma = r["communication_rate"].as_f64().expect("Γ");
+    assert!(gamma.is_finite() && gamma >= 0.0);
+    assert!(r["final_error"].is_number());
+    let pareto = r["pareto"].as_array().unwrap();
+    assert!(!pareto.is_empty());
+    for q in pareto {
+        assert!(q["rate"].as_f64().unwrap() > 0.0);
+        assert!(q["communication_rate"].is_number());
+        assert!(q["parameters"]["sigma"].is_array());
+    }
+    // the least Γ of the table is the chosen one
+    let least = pareto
+        .iter()
+        .map(|q| q["communication_rate"].as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(least, gamma);
+    // the written file parses, `bounds` holds on it at its check period, and only the tuned
+    // values (and the --set ones) changed
+    let (code, b) = json(&["bounds", out_s, "--json"]);
+    assert_eq!(code, 0, "{b}");
+    assert_eq!(b["verdict"], "holds");
+    assert_eq!(b["sampled"]["check_period"], 0.00002);
+    assert_eq!(b["parameters"]["alpha"], p["alpha"]);
+    assert_eq!(b["parameters"]["beta"], p["beta"]);
+    assert_eq!(b["parameters"]["sigma"], p["sigma"]);
+    let original = std::fs::read_to_string(EX).unwrap();
+    let written = std::fs::read_to_string(&out).unwrap();
+    let changed: Vec<&str> = written
+        .lines()
+        .filter(|l| !original.lines().any(|o| o == *l))
+        .map(|l| l.split('=').next().unwrap().trim())
+        .collect();
+    assert_eq!(
+        changed,
+        ["alpha", "beta", "sigma", "horizon", "step", "check_period"],
+        "{written}"
+    );
+    assert!(
+        written.contains("# The spectrum access game"),
+        "comments kept"
+    );
+    // an existing file is never overwritten without --force
+    let mut again = vec!["tune", EX, "--runs", "2", "--write", out_s];
+    again.extend(FAST_CHECKS);
+    let (code, _, err) = run(&again);
+    assert_eq!(code, 2);
+    assert!(err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), written);
+    again.push("--force");
+    let (code, text, err) = run(&again);
+    assert_eq!(code, 0, "{err}");
+    assert!(text.starts_with("nse-check tune: CERTIFIED"), "{text}");
+    // a floor on the rate is respected
+    let floor = r["pareto"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|q| q["rate"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    let floor = format!("{:?}", floor * 0.5);
+    let mut args = vec!["tune", EX, "--json", "--runs", "2", "--min-rate", &floor];
+    args.extend(FAST_CHECKS);
+    let (code, r) = json(&args);
+    assert_eq!(code, 0, "{r}");
+    assert!(r["rate"].as_f64().unwrap() >= floor.parse::<f64>().unwrap());
+}
+
+#[test]
+fn tune_never_certifies_past_the_check_period() {
+    // the example as shipped: checks every 0.025 are far above any h_max of the theorem
+    let (code, r) = json(&["tune", EX, "--json", "--runs", "2"]);
+    assert_eq!(code, 1, "{r}");
+    assert_eq!(r["certified"], false);
+    assert!(r["parameters"].is_null() && r["rate"].is_null());
+    assert!(r["pareto"].as_array().unwrap().is_empty());
+    assert!(r["reason"].as_str().unwrap().contains("0.025"), "{r}");
+    // the witness of issue #10 (β = 50, default checks every 0.025): nothing is certified there
+    let f = write_file(common::files::SAMPLED_WITNESS);
+    let path = f.path().to_str().unwrap();
+    let (code, r) = json(&["tune", path, "--json", "--runs", "1"]);
+    assert_eq!(code, 1, "{r}");
+    assert_eq!(r["check_period_source"], "default");
+    // checked every 2.5e-4 it is, and the answer holds in `bounds` at that check period
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("witness.toml");
+    let out_s = out.to_str().unwrap();
+    let sets = [
+        "--set",
+        "simulation.check_period=0.00025",
+        "--set",
+        "simulation.step=0.00005",
+        "--set",
+        "simulation.horizon=0.2",
+    ];
+    let mut args = vec!["tune", path, "--json", "--runs", "1", "--write", out_s];
+    args.extend(sets);
+    let (code, r) = json(&args);
+    assert_eq!(code, 0, "{r}");
+    assert_eq!(r["parameters"]["check_period"], 0.00025);
+    let (code, b) = json(&["bounds", out_s, "--json"]);
+    assert_eq!(code, 0, "{b}");
+    assert_eq!(b["sampled"]["check_period"], 0.00025);
+    assert_eq!(b["sampled"]["check_period_source"], "file");
+    assert!(b["sampled"]["holds"] == true);
+    assert!(b["sampled"]["h_max"].as_f64().unwrap() >= 0.00025);
+    // and at the default check period the written parameters do not hold
+    let (code, _) = json(&[
+        "bounds",
+        out_s,
+        "--json",
+        "--set",
+        "simulation.check_period=0.025",
+    ]);
+    assert_eq!(code, 1);
+}
+
+#[test]
+fn tune_refuses_bad_flags_in_one_line() {
+    for args in [
+        vec!["--min-rate", "-1"],
+        vec!["--min-rate", "nan"],
+        vec!["--min-rate", "x"],
+        vec!["--certificate", "proof"],
+        vec!["--runs", "0"],
+        vec!["--force"],
+    ] {
+        let mut all = vec!["tune", EX];
+        all.extend(&args);
+        let (code, _, err) = run(&all);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    if !cfg!(feature = "sdp") {
+        let (code, _, err) = run(&["tune", EX, "--certificate", "lmi"]);
+        assert_eq!(code, 2);
+        assert!(err.contains("sdp"), "{err}");
+    }
+    let (code, _, err) = run(&["tune", "no/such/file.toml"]);
+    assert_eq!(code, 2, "{err}");
+}
+
+/// `examples/cluster/sweep-array.sh` as 3 tasks of a Slurm job array (a fake environment), then
+/// its `--merge`, and `sweep-parallel.sh` with 3 shards: both equal the unsharded sweep byte for
+/// byte.
+#[test]
+fn the_cluster_scripts_merge_to_the_unsharded_sweep() {
+    let grid = [
+        "--grid",
+        "algorithm.sigma=0.001..0.5:log:4",
+        "--grid",
+        "algorithm.beta=1,5",
+        "--runs",
+        "2",
+    ];
+    let mut args = vec!["sweep", EX];
+    args.extend(grid);
+    let (code, single, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    let bin = env!("CARGO_BIN_EXE_nse-check");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("array");
+    for task in 1..=3 {
+        let status = std::process::Command::new("bash")
+            .arg("examples/cluster/sweep-array.sh")
+            .arg(EX)
+            .arg(&out)
+            .args(grid)
+            .env("NSE_CHECK", bin)
+            .env("SLURM_ARRAY_TASK_ID", (task + 9).to_string())
+            .env("SLURM_ARRAY_TASK_MIN", "10")
+            .env("SLURM_ARRAY_TASK_COUNT", "3")
+            .status()
+            .unwrap();
+        assert!(status.success(), "task {task}");
+        assert!(out.join(format!("shard-{task}-of-3.csv")).exists());
+    }
+    let status = std::process::Command::new("bash")
+        .args(["examples/cluster/sweep-array.sh", "--merge"])
+        .arg(&out)
+        .env("NSE_CHECK", bin)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert_eq!(
+        std::fs::read_to_string(out.join("sweep.csv")).unwrap(),
+        single
+    );
+    // a missing shard is refused
+    std::fs::remove_file(out.join("shard-2-of-3.csv")).unwrap();
+    let merge = std::process::Command::new("bash")
+        .args(["examples/cluster/sweep-array.sh", "--merge"])
+        .arg(&out)
+        .env("NSE_CHECK", bin)
+        .output()
+        .unwrap();
+    assert_eq!(merge.status.code(), Some(2));
+    // outside a job array the task mode says so
+    let outside = std::process::Command::new("bash")
+        .arg("examples/cluster/sweep-array.sh")
+        .arg(EX)
+        .arg(&out)
+        .args(grid)
+        .env("NSE_CHECK", bin)
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .output()
+        .unwrap();
+    assert!(!outside.status.success());
+    // GNU parallel (or xargs -P where it is not installed)
+    let par = dir.path().join("parallel");
+    let status = std::process::Command::new("bash")
+        .args(["examples/cluster/sweep-parallel.sh", "3", EX])
+        .arg(&par)
+        .args(grid)
+        .env("NSE_CHECK", bin)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert_eq!(
+        std::fs::read_to_string(par.join("sweep.csv")).unwrap(),
+        single
+    );
+}

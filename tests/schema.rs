@@ -384,3 +384,28 @@ fn the_validator_rejects_what_it_should() {
     assert!(!validate(&schema, &json!({"a": 1, "b": [1.5]})).is_empty());
     assert!(!validate(&schema, &json!({"a": 1, "b": [], "c": "z"})).is_empty());
 }
+
+#[test]
+fn robust_and_tune_outputs_validate() {
+    assert_valid_and_strict(
+        "robust",
+        &schema_of("robust"),
+        &output_of("robust", &["--runs", "2"]),
+    );
+    // checks every 2e-5: the example's parameters can then be certified by the theorem
+    let tune = output_of(
+        "tune",
+        &[
+            "--set",
+            "simulation.check_period=0.00002",
+            "--set",
+            "simulation.step=0.00002",
+            "--set",
+            "simulation.horizon=0.02",
+            "--runs",
+            "1",
+        ],
+    );
+    assert_eq!(tune["certified"], true);
+    assert_valid_and_strict("tune", &schema_of("tune"), &tune);
+}

@@ -242,7 +242,7 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
 /// is no `[simulation]` table, or for the static and dynamic laws, which no theorem covers: then
 /// (ET_law) is what `bounds` audits) at the file's check period or, when it gives none, at the
 /// documented default (never at one adapted to the result).
-fn sampled_theorem(problem: &Problem, parameters: &TheoremInputs) -> SampledReport {
+pub(crate) fn sampled_theorem(problem: &Problem, parameters: &TheoremInputs) -> SampledReport {
     let sim = problem.simulation.as_ref();
     let law = match sim.map(|s| s.trigger) {
         Some(TriggerKind::Periodic) => CheckedLaw::Periodic {

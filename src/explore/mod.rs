@@ -4,3 +4,4 @@
 
 pub mod grid;
 pub mod topology;
+pub mod tune;

@@ -14,11 +14,12 @@ mod svg;
 
 pub use bounds::render_bounds;
 pub use certify::render_certify;
-pub use explore::render_robust;
+pub use explore::{render_robust, render_tune};
 pub use ne::render_ne;
 pub use simulate::{render_compare, render_simulate};
 
 use crate::audit::explore::robust::RobustReport;
+use crate::audit::explore::tune::TuneReport;
 use crate::audit::{BoundsReport, CertifyReport, CompareReport, NeReport, SimReport};
 use schemars::JsonSchema;
 use serde::Serialize;
@@ -88,6 +89,7 @@ report!(
     SimReport => render_simulate,
     CompareReport => render_compare,
     RobustReport => render_robust,
+    TuneReport => render_tune,
 );
 
 /// The schema form of the `--json` object of `simulate` and `compare`: the report, and with
@@ -124,6 +126,8 @@ pub fn schema(command: crate::cli::SchemaOf) -> Result<String, crate::Error> {
         SchemaOf::Compare => of::<V<MaybeOut<CompareReport>>>("compare"),
         SchemaOf::Certify if cfg!(feature = "sdp") => of::<V<CertifyReport>>("certify"),
         SchemaOf::Certify => Err(crate::certify::sdp_missing().into()),
+        SchemaOf::Robust => of::<V<RobustReport>>("robust"),
+        SchemaOf::Tune => of::<V<TuneReport>>("tune"),
     }
 }
 

@@ -1,10 +1,13 @@
-//! The audits of the space around one configuration: `robust` (other digraphs) and `sweep`
-//! (a grid of values). Each point is the game file with some values replaced
+//! The audits of the space around one configuration: `robust` (other digraphs), `sweep`
+//! (a grid of values) and `tune` (the certified parameters that talk the least). Each point is the game file with some values replaced
 //! ([`crate::config::overrides`]) and validated again, then audited by the same pipelines as
 //! `bounds` and `simulate` ([`assess`]), so a point is judged exactly as a file written by hand.
 
 pub mod robust;
 pub mod sweep;
+pub mod tune;
+mod tune_lmi;
+pub mod tune_write;
 
 use crate::audit::bounds::{bounds, BoundsOptions, BoundsVerdict};
 use crate::audit::simulate::{prerequisites, simulate};
@@ -17,7 +20,7 @@ use serde::Serialize;
 
 /// What one point of the exploration is worth: the `bounds` verdict (corrected theorem, and the
 /// sampled theorem at the file's check period), its certified rate, and a short simulation.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct Assessment {
     /// `holds` when `nse-check bounds` would exit 0 on this point; `null` when the point is
     /// not a valid game file (see `reason`).

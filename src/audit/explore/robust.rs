@@ -26,7 +26,7 @@ pub struct RobustOptions {
 }
 
 /// One digraph and its audit.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct RobustCase {
     /// The links removed from the file's digraph, `[from, to]` 1-based as in the file (empty
     /// for a member of a random family).
@@ -40,7 +40,7 @@ pub struct RobustCase {
 }
 
 /// The report of `robust`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct RobustReport {
     pub players: usize,
     /// The file's own digraph, audited the same way.
