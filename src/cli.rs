@@ -55,6 +55,10 @@ pub struct Input {
     /// Print one JSON object instead of the text report.
     #[arg(long)]
     pub json: bool,
+    /// Include wall-clock times (`seconds`, `*_seconds`) in `--json` (without it two runs
+    /// print the same bytes).
+    #[arg(long)]
+    pub timing: bool,
     /// Replace one value of the game file before it is validated, e.g.
     /// `--set algorithm.sigma=0.001` or `--set algorithm.sigma=0.1/d_in` (KEY is a dotted key
     /// path of the file; VALUE is TOML, or a string); repeat it for several values.
@@ -459,7 +463,10 @@ impl Command {
                 p_strategy,
                 epsilon,
                 ..
-            } => Request::Bounds(BoundsOptions::new(*p_strategy, *epsilon)?),
+            } => Request::Bounds(BoundsOptions {
+                suggest: true,
+                ..BoundsOptions::new(*p_strategy, *epsilon)?
+            }),
             Command::Certify {
                 mode,
                 check_period,

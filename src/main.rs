@@ -50,7 +50,7 @@ fn command_line() -> Vec<String> {
 }
 
 /// Prints `report` (text or JSON) and returns its exit code.
-fn emit<R: Report>(report: &R, json: bool) -> Result<i32, Stop> {
+fn emit<R: Report>(report: &R, json: report::Format) -> Result<i32, Stop> {
     let code = report.exit_code();
     print(&report::emit(report, json)?, code)?;
     Ok(code)
@@ -73,7 +73,10 @@ fn run(cli: Cli) -> Result<i32, Stop> {
     };
     let text = read_game_text(&input.file, &limits)?;
     let problem = Problem::from_toml_str_with_sets(&text, &input.sets, &limits, &work)?;
-    let json = input.json;
+    let json = report::Format {
+        json: input.json,
+        timing: input.timing,
+    };
     let out = cli.command.out();
     match request {
         Request::Robust(options) => emit(
@@ -83,13 +86,13 @@ fn run(cli: Cli) -> Result<i32, Stop> {
         Request::Sweep(options) => {
             use audit::explore::sweep;
             let rows = sweep::sweep(&text, &input.sets, &options)?;
-            let mut s = if json {
+            let mut s = if json.json {
                 String::new()
             } else {
                 sweep::csv_header(&options.axes)
             };
             for row in &rows {
-                s.push_str(&if json {
+                s.push_str(&if json.json {
                     sweep::json_line(row)?
                 } else {
                     sweep::csv_row(row)
@@ -138,7 +141,7 @@ fn merge(files: &[std::path::PathBuf]) -> Result<i32, Stop> {
 fn with_out<R: Report + HasLaws>(
     out: Option<OutRequest>,
     names: &[&str],
-    json: bool,
+    json: report::Format,
     run: impl FnOnce() -> Result<(R, Vec<Vec<nse_check::sim::RunOutput>>), nse_check::Error>,
 ) -> Result<i32, Stop> {
     let mut dir = out.as_ref().map(|o| OutDir::open(&o.dir)).transpose()?;

@@ -162,3 +162,59 @@ fn a_subnormal_epsilon_gives_a_finite_time() {
     let (tiny, usual) = (tiny.expect("a finite time at 1e-320"), usual.unwrap());
     assert!(tiny.is_finite() && tiny > usual, "{tiny} vs {usual}");
 }
+
+/// `certify --json` twice: the same bytes (no wall-clock key); `--timing` brings them back.
+#[cfg(feature = "sdp")]
+#[test]
+fn json_is_byte_identical_and_timing_brings_the_seconds_back() {
+    let run = |extra: &[&str]| {
+        let out = nse()
+            .args([
+                "certify",
+                "examples/spectrum_access.toml",
+                "--mode",
+                "continuous",
+                "--steps",
+                "4",
+                "--json",
+            ])
+            .args(extra)
+            .output()
+            .unwrap();
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let (a, b) = (run(&[]), run(&[]));
+    assert_eq!(a, b);
+    assert!(!a.contains("seconds\""), "{a}");
+    let t: serde_json::Value = serde_json::from_str(&run(&["--timing"])).unwrap();
+    assert!(t["seconds"].as_f64().is_some());
+    assert!(t["rate_result"]["solver_seconds"].as_f64().is_some());
+}
+
+/// The text report leads with the verdict, the rate and C, and never writes "proved" for a
+/// margin that was not proved.
+#[cfg(feature = "sdp")]
+#[test]
+fn text_leads_with_the_rate_and_c() {
+    let out = nse()
+        .args([
+            "certify",
+            "examples/spectrum_access.toml",
+            "--mode",
+            "continuous",
+            "--steps",
+            "4",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let first = text.lines().next().unwrap();
+    assert!(first.starts_with("nse-check certify: VERIFIED"), "{first}");
+    assert!(first.contains("C = "), "{first}");
+    for line in text.lines().filter(|l| l.contains("proved -Phi >=")) {
+        assert!(
+            !line.contains("~ -"),
+            "proved beside a negative eigenvalue: {line}"
+        );
+    }
+}

@@ -4,8 +4,8 @@
 //! The comparison is exact on everything but numbers: keys, their order, strings, nesting and
 //! the spelling of every number. A number may differ from the stored one only in its last bits
 //! (relative 1e-12), which the CPU's vector width can change in BLAS and faer; the test says how
-//! many numbers did. Keys that report wall-clock time (`seconds`, `*_seconds`) are compared by
-//! presence, not value. `NSE_GOLDEN_BLESS=1` rewrites the stored files (and the test then fails
+//! many numbers did. Keys that report wall-clock time (`seconds`, `*_seconds`) must be absent:
+//! `--json` prints them only with `--timing` (tests/certify_cli.rs checks that they come back). `NSE_GOLDEN_BLESS=1` rewrites the stored files (and the test then fails
 //! once, so that a blessing is never silent).
 
 mod common;
@@ -117,6 +117,15 @@ fn check(name: &str, command: &str, file: &std::path::Path, extra: &[&str]) -> R
         .expect("runs");
     let got = String::from_utf8(out.stdout).expect("UTF-8");
     let code = out.status.code().unwrap_or(-1).to_string();
+    if let Some(line) = got
+        .lines()
+        .find(|l| l.contains("seconds\": ") && l.trim_start().starts_with('"'))
+    {
+        return Err(format!(
+            "{name}: a wall-clock key without --timing: {}",
+            line.trim()
+        ));
+    }
     let json_path = golden_dir().join(format!("{name}.json"));
     let code_path = golden_dir().join(format!("{name}.code"));
     if std::env::var_os("NSE_GOLDEN_BLESS").is_some() {

@@ -25,6 +25,9 @@ pub struct BoundsOptions {
     pub strategy: PStrategy,
     /// ε of the guaranteed time to ‖x(t) − x*‖ ≤ ε.
     pub epsilon: f64,
+    /// When the verdict fails, search the nearest configuration that holds
+    /// ([`super::suggest`]; audits it again and runs a short simulation of it).
+    pub suggest: bool,
 }
 
 impl BoundsOptions {
@@ -35,7 +38,11 @@ impl BoundsOptions {
                 crate::config::fmt_exact(epsilon)
             )));
         }
-        Ok(Self { strategy, epsilon })
+        Ok(Self {
+            strategy,
+            epsilon,
+            suggest: false,
+        })
     }
 }
 
@@ -44,6 +51,7 @@ impl Default for BoundsOptions {
         Self {
             strategy: PStrategy::Lyap,
             epsilon: 1e-3,
+            suggest: false,
         }
     }
 }
@@ -128,6 +136,10 @@ pub struct BoundsReport {
     pub verdict: BoundsVerdict,
     /// Why the verdict fails (empty when it holds).
     pub verdict_reasons: Vec<String>,
+    /// What to change: the nearest configuration `bounds` holds on (`null` when the verdict
+    /// holds, when none was found or none was asked for: see `suggestion_reason`).
+    pub suggestion: Option<super::suggest::Suggestion>,
+    pub suggestion_reason: Option<String>,
 }
 
 impl BoundsReport {
@@ -175,12 +187,7 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
     let published = published(&parameters);
     let corrected = corrected(&parameters);
     let sampled = sampled_theorem(problem, &parameters);
-    let mut verdict_reasons: Vec<String> = corrected
-        .conditions
-        .iter()
-        .filter(|c| !c.holds)
-        .map(|c| format!("{} fails (corrected Theorem 1)", c.name))
-        .collect();
+    let mut verdict_reasons = failed_conditions(&corrected);
     if !sampled.holds {
         verdict_reasons.push(format!(
             "checks every {} ({}): {}",
@@ -219,7 +226,7 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
         &p_blocks,
         options.epsilon,
     );
-    Ok(BoundsReport {
+    let mut report = BoundsReport {
         players: problem.players(),
         model: problem.game.cost.name(),
         graph,
@@ -235,14 +242,56 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
         guarantee,
         verdict,
         verdict_reasons,
-    })
+        suggestion: None,
+        suggestion_reason: None,
+    };
+    if options.suggest {
+        match super::suggest::suggest(problem, &report, options) {
+            Ok(s) => report.suggestion = Some(s),
+            Err(why) => report.suggestion_reason = Some(why),
+        }
+    } else {
+        report.suggestion_reason = Some("not searched".into());
+    }
+    Ok(report)
+}
+
+/// The failing conditions of the corrected Theorem 1, one line each, with the σ_i conditions
+/// in one line that lists the players.
+fn failed_conditions(t: &TheoremReport) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut sigma_players = Vec::new();
+    for c in t.conditions.iter().filter(|c| !c.holds) {
+        match c
+            .name
+            .strip_prefix("sigma_")
+            .and_then(|rest| rest.split_once(' '))
+        {
+            Some((i, cond)) if i.parse::<usize>().is_ok() => {
+                if sigma_players.is_empty() {
+                    out.push(format!("sigma_i {cond}"));
+                }
+                sigma_players.push(i.to_string());
+            }
+            _ => out.push(format!("{} fails (corrected Theorem 1)", c.name)),
+        }
+    }
+    if let Some(k) = out.iter().position(|l| l.starts_with("sigma_i ")) {
+        out[k] = format!(
+            "{} fails for player{} {} (corrected Theorem 1)",
+            out[k],
+            if sigma_players.len() == 1 { "" } else { "s" },
+            sigma_players.join(", ")
+        );
+    }
+    out
 }
 
 /// The sampled theorem for the law of `[simulation] trigger` (the paper's (ET_law) when there
 /// is no `[simulation]` table, or for the static and dynamic laws, which no theorem covers: then
 /// (ET_law) is what `bounds` audits) at the file's check period or, when it gives none, at the
 /// documented default (never at one adapted to the result).
-fn sampled_theorem(problem: &Problem, parameters: &TheoremInputs) -> SampledReport {
+pub(crate) fn sampled_theorem(problem: &Problem, parameters: &TheoremInputs) -> SampledReport {
     let sim = problem.simulation.as_ref();
     let law = match sim.map(|s| s.trigger) {
         Some(TriggerKind::Periodic) => CheckedLaw::Periodic {

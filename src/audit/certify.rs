@@ -8,8 +8,9 @@
 
 use crate::certify::lmi::{LqSystem, WStructure};
 use crate::certify::{
-    best_rate, cert_problem, linear, lq_data, proved_rate, rate_result, sampled, sdp_missing,
-    search, time_to_epsilon, CertProblem, CertifyError, CertifyMode, Evidence, RateResult,
+    best_rate, cert_problem, decay_constant, linear, lq_data, proved_rate, rate_result, sampled,
+    sdp_missing, search, time_to_epsilon, CertProblem, CertifyError, CertifyMode, Evidence,
+    RateResult,
 };
 use crate::config::{Problem, TriggerKind};
 use crate::sim::SimOptions;
@@ -122,7 +123,7 @@ pub struct Comparison {
     /// `nse-check simulate`'s fitted rate of ‖x − x*‖ over the file's horizon, law
     /// `continuous` (every player broadcasts at every check; 1 run).
     pub simulator_rate_continuous_law: Option<f64>,
-    /// The same with the file's trigger law (mean of the log over 10 runs).
+    /// The same with the file's trigger law (mean of the log over the file's `runs`).
     pub simulator_rate_configured_law: Option<f64>,
     /// The file's trigger law.
     pub simulator_configured_law: Option<TriggerKind>,
@@ -140,6 +141,9 @@ pub struct CertifyReport {
     pub verified: bool,
     /// Best verified rate γ (‖z(t)‖ ≤ C e^{−γt}), `null` when none.
     pub rate: Option<f64>,
+    /// C of ‖z(t)‖ ≤ C e^{−γt} for ‖z(0)‖ = 1: √((‖W‖ + ζ Σ δ_i(0))/λ_min(W)) with the proved
+    /// bounds of W (`null` when no rate is verified).
+    pub constant: Option<f64>,
     /// Time after which ‖z(t)‖ ≤ ε for ‖z(0)‖ = 1, implied by the certificate.
     pub time_to_epsilon: Option<f64>,
     pub epsilon: f64,
@@ -324,6 +328,10 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
         (Some(r), Some(ev)) => time_to_epsilon(&cp, ev, *r, options.epsilon, delta_sum0),
         _ => None,
     };
+    let constant = match (&rate_result.rate, &rate_result.evidence) {
+        (Some(r), Some(ev)) => decay_constant(&cp, ev, *r, delta_sum0),
+        _ => None,
+    };
     let (sigma_scale_max, sigma_configured_certified, sigma_scale_solves, sigma_scale_seconds) =
         match &sigma_search {
             Some(ss) => (
@@ -339,13 +347,18 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
         for fa in GRID_FACTORS {
             for fb in GRID_FACTORS {
                 let (a, bt) = (alg.alpha * fa, alg.beta * fb);
-                let cpg = cert_problem(problem, &m, a, bt, mode, 1.0, structure, h, segments);
-                let r = best_rate(&cpg, options.bisection_steps.min(7))?;
+                // the configured point is the headline's certificate (the same number)
+                let rate = if fa == 1.0 && fb == 1.0 {
+                    rate_result.rate
+                } else {
+                    let cpg = cert_problem(problem, &m, a, bt, mode, 1.0, structure, h, segments);
+                    best_rate(&cpg, options.bisection_steps.min(7))?.rate
+                };
                 cells.push(GridCell {
                     alpha: a,
                     beta: bt,
-                    verified: r.rate.is_some(),
-                    rate: r.rate,
+                    verified: rate.is_some(),
+                    rate,
                 });
             }
         }
@@ -425,6 +438,7 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
         covers: covers(mode, h),
         verified: rate_result.rate.is_some(),
         rate: rate_result.rate,
+        constant,
         time_to_epsilon,
         epsilon: options.epsilon,
         sigma_scale_max,
@@ -519,7 +533,7 @@ fn compare(problem: &Problem, cp: &CertProblem, m: &DMatrix<f64>, b: &DVector<f6
                     .and_then(|(r, _)| r.rate)
             };
             sim_cont = run(TriggerKind::Continuous, 1);
-            sim_conf = run(s.trigger, 10);
+            sim_conf = run(s.trigger, s.runs);
             sim_law = Some(s.trigger);
             notes.push(format!(
                 "simulator (nse-check simulate): decay of ||x - x*|| fitted over the file's horizon [0, {:.0}], which on slow cases still contains the saturated transient",

@@ -7,6 +7,7 @@ pub mod certify;
 pub mod explore;
 pub mod ne;
 pub mod simulate;
+pub mod suggest;
 
 pub use bounds::{bounds, BoundsOptions, BoundsReport};
 pub use certify::{certify, CertifyOptions, CertifyReport};

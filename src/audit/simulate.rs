@@ -60,6 +60,9 @@ impl SimReport {
 /// The `compare --json` object.
 #[derive(Debug, Clone, Serialize, PartialEq, schemars::JsonSchema)]
 pub struct CompareReport {
+    /// `simulation.trigger`: the exit code follows this law's report (the others are
+    /// reported beside it).
+    pub configured_law: TriggerKind,
     pub laws: Vec<SimReport>,
     /// From this time on ξ decided nothing in any run of the stochastic law (null when the
     /// stochastic law is not compared or ξ never mattered).
@@ -67,8 +70,18 @@ pub struct CompareReport {
 }
 
 impl CompareReport {
+    /// The exit code of the configured law's report; when that law is not compared, the
+    /// worst of the laws compared.
     pub fn exit_code(&self) -> i32 {
-        self.laws.iter().map(|r| r.exit_code()).max().unwrap_or(0)
+        match self.configured() {
+            Some(r) => r.exit_code(),
+            None => self.laws.iter().map(|r| r.exit_code()).max().unwrap_or(0),
+        }
+    }
+
+    /// The report of the configured law, when it was compared.
+    pub fn configured(&self) -> Option<&SimReport> {
+        self.laws.iter().find(|r| r.law == self.configured_law)
     }
 }
 
@@ -291,13 +304,14 @@ fn summarise(
 }
 
 /// The `compare` report.
-fn compare_report(laws: Vec<SimReport>) -> CompareReport {
+fn compare_report(configured_law: TriggerKind, laws: Vec<SimReport>) -> CompareReport {
     let xi_randomness_ends = laws
         .iter()
         .find(|r| r.law == TriggerKind::Stochastic)
         .and_then(|r| r.xi.as_ref())
         .and_then(|x| x.last_decisive_time);
     CompareReport {
+        configured_law,
         laws,
         xi_randomness_ends,
     }
@@ -439,7 +453,7 @@ pub fn compare(
         reports.push(report);
         all.push(outputs);
     }
-    Ok((compare_report(reports), all))
+    Ok((compare_report(sim.trigger, reports), all))
 }
 
 /// Theorem 1, corrected and published, at the problem's parameters, with the inputs built the

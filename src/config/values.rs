@@ -218,20 +218,60 @@ impl<'de> Deserialize<'de> for Seed {
     }
 }
 
-/// Six significant digits, scientific when very large or small.
+/// The one number format of the reports: six significant digits without trailing zeros
+/// (`245.373`, `0.003888`, `2`), scientific below 10⁻³ and from 10⁶ on (`1.5e-8`).
 pub fn fmt_num(x: f64) -> String {
+    /// `text` without the zeros that end its fraction (and without a bare `.`).
+    fn trim(text: &str) -> &str {
+        if text.contains('.') {
+            text.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            text
+        }
+    }
+    let a = x.abs();
     if x == 0.0 {
         "0".into()
-    } else if x.abs() >= 1e5 || x.abs() < 1e-3 {
-        format!("{x:.5e}")
+    } else if !x.is_finite() {
+        format!("{x}")
+    } else if (1e-3..1e6).contains(&a) {
+        let decimals = (5 - a.log10().floor() as i32).max(0) as usize;
+        let text = format!("{x:.decimals$}");
+        // rounding may carry into a seventh digit (999999.5): then scientific
+        if text
+            .trim_start_matches('-')
+            .split('.')
+            .next()
+            .map_or(0, str::len)
+            > 6
+        {
+            return format!("{x:.5e}");
+        }
+        trim(&text).to_string()
     } else {
-        format!("{x:.6}")
+        let text = format!("{x:.5e}");
+        match text.split_once('e') {
+            Some((m, e)) => format!("{}e{e}", trim(m)),
+            None => text,
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn one_number_format() {
+        assert_eq!(fmt_num(245.373193), "245.373");
+        assert_eq!(fmt_num(0.0038880), "0.003888");
+        assert_eq!(fmt_num(2.0), "2");
+        assert_eq!(fmt_num(0.0), "0");
+        assert_eq!(fmt_num(-1.18e-8), "-1.18e-8");
+        assert_eq!(fmt_num(2.453732e6), "2.45373e6");
+        assert_eq!(fmt_num(999999.7), "1.00000e6");
+        assert_eq!(fmt_num(0.037395), "0.037395");
+    }
 
     #[test]
     fn sigma_rule_parses_the_papers_form() {

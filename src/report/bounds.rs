@@ -1,7 +1,8 @@
 //! Text form of the `bounds` report.
 
 use super::{fmt_num, fmt_opt};
-use crate::audit::bounds::{BoundsReport, StrategyOutcome};
+use crate::audit::bounds::{BoundsReport, BoundsVerdict, StrategyOutcome};
+use crate::config::fmt_exact;
 use crate::game::ConstantsScope;
 use crate::theorem::sampled::{CheckedLaw, SampledReport};
 use crate::theorem::TheoremReport;
@@ -24,11 +25,13 @@ fn theorem_section(out: &mut String, t: &TheoremReport, title: &str) {
         "  alpha_max (alpha_b) at beta {}",
         fmt_opt(t.alpha_max)
     );
-    let _ = writeln!(
-        out,
-        "  alpha sup over beta         {}",
-        fmt_opt(t.alpha_sup)
-    );
+    if t.beta_min.is_some() {
+        let _ = writeln!(
+            out,
+            "  alpha sup over beta         {}",
+            fmt_opt(t.alpha_sup)
+        );
+    }
     let _ = writeln!(
         out,
         "  sigma_max                   {}",
@@ -136,15 +139,17 @@ fn sampled_section(out: &mut String, s: &SampledReport) {
 /// The readable report of `nse-check bounds`.
 pub fn render_bounds(r: &BoundsReport) -> String {
     let mut out = String::new();
+    verdict_line(&mut out, r);
+    what_to_change(&mut out, r);
     let _ = writeln!(
         out,
-        "nse-check bounds: N = {} players, model {}",
+        "\nEvidence: N = {} players, model {}",
         r.players, r.model
     );
     let _ = writeln!(out, "\nGraph");
     let _ = writeln!(
         out,
-        "  strongly connected: {}   edges: {}   ||L|| = {}   H = L(x)I + B0 non-singular M-matrix: {}",
+        "  strongly connected: {}   edges: {}   Laplacian ||L|| = {}   H = L(x)I + B0 non-singular M-matrix: {}",
         r.graph.strongly_connected,
         r.graph.edges,
         fmt_num(r.graph.laplacian_norm),
@@ -168,14 +173,14 @@ pub fn render_bounds(r: &BoundsReport) -> String {
                 };
                 let _ = writeln!(
                     out,
-                    " {mark}{:<9} {:>13} {:>13} {:>13} {:>13} {:>13} {:>11.2e}",
+                    " {mark}{:<9} {:>13} {:>13} {:>13} {:>13} {:>13} {:>11}",
                     l.strategy.name(),
                     fmt_num(l.lambda_min_q),
                     fmt_num(l.lambda_min_p),
                     fmt_num(l.lambda_max_p),
                     fmt_num(l.norm_p),
                     fmt_num(l.norm_ph),
-                    l.relative_residual
+                    fmt_num(l.relative_residual)
                 );
             }
             StrategyOutcome::Failed { strategy, error } => {
@@ -201,7 +206,7 @@ pub fn render_bounds(r: &BoundsReport) -> String {
         let _ = writeln!(out, "  Assumption 2 fails: mu <= 0");
     }
     let l: Vec<String> = r.game.lipschitz.iter().map(|v| fmt_num(*v)).collect();
-    let _ = writeln!(out, "  l_i = [{}]", l.join(", "));
+    let _ = writeln!(out, "  Lipschitz l_i = [{}]", l.join(", "));
     let _ = writeln!(
         out,
         "\nParameters: alpha = {}  beta = {}  eta = {}  kappa = {}  a = {}",
@@ -225,12 +230,12 @@ pub fn render_bounds(r: &BoundsReport) -> String {
     let _ = writeln!(out, "\nNash equilibrium");
     match (&r.equilibrium, &r.equilibrium_error) {
         (Some(e), _) => {
-            let xs: Vec<String> = e.x.iter().map(|v| super::fmt_fixed(*v, 6)).collect();
+            let xs: Vec<String> = e.x.iter().map(|v| fmt_num(*v)).collect();
             let _ = writeln!(
                 out,
-                "  x* = [{}]   residual {:.2e}   error bound {}   {}",
+                "  x* = [{}]   residual {}   error bound {}   {}",
                 xs.join(", "),
-                e.residual,
+                fmt_num(e.residual),
                 fmt_opt(e.error_bound),
                 if e.certified {
                     "certified"
@@ -264,9 +269,103 @@ pub fn render_bounds(r: &BoundsReport) -> String {
             );
         }
     }
-    let _ = writeln!(out, "\nVerdict: {}", r.verdict.name().to_uppercase());
-    for why in &r.verdict_reasons {
-        let _ = writeln!(out, "  - {why}");
-    }
     out
+}
+
+/// The verdict in one line, then why it fails.
+fn verdict_line(out: &mut String, r: &BoundsReport) {
+    match r.verdict {
+        BoundsVerdict::Holds => {
+            let g = &r.guarantee;
+            let when = match g.time {
+                Some(t) => format!(
+                    "||x(t) - x*|| <= {} for t >= {}",
+                    fmt_num(g.epsilon),
+                    fmt_num(t)
+                ),
+                None => "every condition holds".into(),
+            };
+            let _ = writeln!(
+                out,
+                "nse-check bounds: HOLDS: {when} (Theorem 1 corrected, checks every {}, rate k_v(h) = {})",
+                fmt_num(r.sampled.check_period),
+                fmt_opt(r.sampled.k_v)
+            );
+        }
+        BoundsVerdict::Fails => {
+            let _ = writeln!(
+                out,
+                "nse-check bounds: FAILS: {} of Theorem 1's conditions fail{}",
+                r.verdict_reasons.len(),
+                if r.suggestion.is_some() {
+                    "; what to change follows"
+                } else {
+                    ""
+                }
+            );
+            for why in &r.verdict_reasons {
+                let _ = writeln!(out, "  - {why}");
+            }
+        }
+    }
+}
+
+/// The nearest configuration that holds, as TOML and `--set` arguments, with its Γ(T).
+fn what_to_change(out: &mut String, r: &BoundsReport) {
+    let Some(s) = &r.suggestion else {
+        if r.verdict == BoundsVerdict::Fails {
+            let _ = writeln!(
+                out,
+                "\nWhat to change: no configuration found ({})",
+                r.suggestion_reason.as_deref().unwrap_or("not searched")
+            );
+        }
+        return;
+    };
+    let _ = writeln!(
+        out,
+        "\nWhat to change (bounds HOLDS on this; met in this order, each bound at the values above it):"
+    );
+    for (k, c) in s.changes.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "  {}. {:<28} bound {:<12} {} -> {}",
+            k + 1,
+            c.condition,
+            fmt_num(c.bound),
+            c.was,
+            fmt_exact(c.value),
+        );
+    }
+    let _ = writeln!(out, "\nReplace these keys of the game file:\n");
+    for line in s.toml.lines() {
+        let _ = writeln!(out, "{line}");
+    }
+    let sets: Vec<String> = s.set.iter().map(|a| format!("--set {a}")).collect();
+    let _ = writeln!(out, "\nor run with: {}", sets.join(" "));
+    match &s.communication {
+        Some(c) => {
+            let _ = writeln!(
+                out,
+                "\nCommunication of the suggestion: Gamma(T) = {} (short simulation: {} runs of the {} law, seed {}, horizon {}){}",
+                fmt_opt(c.rate),
+                c.runs,
+                c.law.name(),
+                c.seed,
+                fmt_num(c.horizon),
+                if c.high {
+                    "\n  warning: players broadcast at most checks; event triggering saves little"
+                } else {
+                    ""
+                }
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "\nCommunication of the suggestion: not simulated ({})",
+                s.communication_reason.as_deref().unwrap_or("")
+            );
+        }
+    }
 }

@@ -8,9 +8,10 @@ use std::fmt::Write;
 /// The readable report of `nse-check certify`.
 pub fn render_certify(r: &CertifyReport) -> String {
     let mut out = String::new();
+    lead(&mut out, r);
     let _ = writeln!(
         out,
-        "nse-check certify: N = {} players, mode {}, W structure {}",
+        "\nEvidence: N = {} players, mode {}, W structure {}",
         r.players,
         r.mode.name(),
         r.structure.name()
@@ -37,8 +38,9 @@ pub fn render_certify(r: &CertifyReport) -> String {
             );
             let _ = writeln!(
                 out,
-                "  time to ||z|| <= {} for ||z(0)|| = 1: {}",
-                r.epsilon,
+                "  C = {} (for ||z(0)|| = 1); time to ||z|| <= {}: {}",
+                fmt_opt(r.constant),
+                fmt_num(r.epsilon),
                 fmt_opt(r.time_to_epsilon)
             );
         }
@@ -105,17 +107,17 @@ pub fn render_certify(r: &CertifyReport) -> String {
         }
         let _ = writeln!(
             out,
-            "    lambda_min(W) ~ {}  proved W >= {} I;  lambda_min(-Phi) ~ {}  proved -Phi >= {} I",
+            "    lambda_min(W) ~ {}  {};  lambda_min(-Phi) ~ {}  {}",
             fmt_num(ev.lambda_min_w),
-            fmt_num(ev.w_margin_proved),
+            proved("W", ev.w_margin_proved, ev.verified),
             fmt_num(ev.lambda_min_neg_phi),
-            fmt_num(ev.phi_margin_proved)
+            proved("-Phi", ev.phi_margin_proved, ev.verified)
         );
         let _ = writeln!(
             out,
-            "    rounding bound of forming Phi: {:.3e}   Cholesky shift: {:.3e}   ||W|| <= {}",
-            ev.phi_forming_error,
-            ev.phi_cholesky_shift,
+            "    rounding bound of forming Phi: {}   Cholesky shift: {}   ||W|| <= {}",
+            fmt_num(ev.phi_forming_error),
+            fmt_num(ev.phi_cholesky_shift),
             fmt_num(ev.lambda_max_w_bound)
         );
         if let Some(z) = ev.zeta {
@@ -125,15 +127,20 @@ pub fn render_certify(r: &CertifyReport) -> String {
             for b in &ev.blocks {
                 let _ = writeln!(
                     out,
-                    "    {:<58} {}  proved margin {}  rounding {:.2e}",
+                    "    {:<58} {}  {} {}  rounding {}",
                     b.claim,
                     if b.verified {
                         "proved    "
                     } else {
                         "NOT proved"
                     },
+                    if b.verified {
+                        "proved margin"
+                    } else {
+                        "margin (not proved)"
+                    },
                     fmt_num(b.proved_margin),
-                    b.forming_error
+                    fmt_num(b.forming_error)
                 );
             }
         }
@@ -228,12 +235,12 @@ pub fn render_certify(r: &CertifyReport) -> String {
     let c = &r.comparison;
     let _ = writeln!(out, "\nComparison");
     if let Some(x) = &c.x_star {
-        let xs: Vec<String> = x.iter().map(|v| format!("{v:.4}")).collect();
+        let xs: Vec<String> = x.iter().map(|v| fmt_num(*v)).collect();
         let _ = writeln!(
             out,
-            "  NE x* = [{}]  (residual {:.1e})",
+            "  NE x* = [{}]  (residual {})",
             xs.join(", "),
-            c.x_star_residual.unwrap_or(f64::NAN)
+            fmt_opt(c.x_star_residual)
         );
     }
     let _ = writeln!(out, "  certified rate              {}", fmt_opt(r.rate));
@@ -255,7 +262,7 @@ pub fn render_certify(r: &CertifyReport) -> String {
     if let Some(law) = c.simulator_configured_law {
         let _ = writeln!(
             out,
-            "  simulator, law {:<12} {}   (10 runs)",
+            "  simulator, law {:<12} {}   (the file's runs)",
             law.name(),
             fmt_opt(c.simulator_rate_configured_law)
         );
@@ -285,11 +292,7 @@ pub fn render_certify(r: &CertifyReport) -> String {
             let _ = write!(out, "  {:>10} |", fmt_num(r.alpha * fa));
             for ib in 0..GRID_FACTORS.len() {
                 let cell = &grid[ia * GRID_FACTORS.len() + ib];
-                let _ = write!(
-                    out,
-                    " {:>10}",
-                    cell.rate.map(|v| format!("{v:.4e}")).unwrap_or("-".into())
-                );
+                let _ = write!(out, " {:>10}", cell.rate.map(fmt_num).unwrap_or("-".into()));
             }
             let _ = writeln!(out);
         }
@@ -340,4 +343,46 @@ fn solver_status_words(status: SolverStatus, runs: u32) -> String {
         );
     }
     words
+}
+
+/// `proved M >= m I` only when the check proved it (m > 0 and the certificate verified);
+/// otherwise the margin is said to be not proved.
+fn proved(matrix: &str, margin: f64, verified: bool) -> String {
+    if verified && margin > 0.0 {
+        format!("proved {matrix} >= {} I", fmt_num(margin))
+    } else {
+        format!("{matrix} > 0 NOT proved (margin {})", fmt_num(margin))
+    }
+}
+
+/// The answer first: the verdict with the rate and C, then the largest certified σ scale.
+fn lead(out: &mut String, r: &CertifyReport) {
+    match (r.verified, r.rate) {
+        (true, Some(rate)) => {
+            let _ = writeln!(
+                out,
+                "nse-check certify: VERIFIED ({} mode): ||z(t)|| <= C e^(-gamma t) with gamma = {}, C = {} (||z(0)|| = 1)",
+                r.mode.name(),
+                fmt_num(rate),
+                fmt_opt(r.constant)
+            );
+        }
+        _ => {
+            let _ = writeln!(
+                out,
+                "nse-check certify: NOT VERIFIED ({} mode): no rate could be certified",
+                r.mode.name()
+            );
+        }
+    }
+    if r.sigma_configured_certified.is_some() {
+        let _ = match r.sigma_scale_max {
+            Some(s) => writeln!(
+                out,
+                "  largest certified sigma scale s = {} (sigma_i * s certified; the file's sigma_i are s = 1)",
+                fmt_num(s)
+            ),
+            None => writeln!(out, "  no scale s >= 1e-4 of sigma_i is certified"),
+        };
+    }
 }

@@ -114,7 +114,9 @@ pub fn schema(command: crate::cli::SchemaOf) -> Result<String, crate::Error> {
             .into_generator()
             .into_root_schema_for::<T>();
         schema.insert("title".into(), format!("nse-check {name} --json").into());
-        to_json(&schema).map(|s| s + "\n")
+        let mut value = schema.to_value();
+        timing_optional(&mut value);
+        to_json(&value).map(|s| s + "\n")
     }
     type V<T> = Versioned<'static, T>;
     match command {
@@ -137,20 +139,23 @@ pub struct WithOut<'a, R: Report> {
 }
 
 impl<R: Report> Report for WithOut<'_, R> {
+    /// The report with the list of the files written after its first line (the verdict).
     fn text(&self) -> String {
-        let mut s = self.report.text();
+        let text = self.report.text();
+        let (first, rest) = text.split_once('\n').unwrap_or((&text, ""));
         let w = self.out;
-        s.push_str(&format!(
-            "\nwrote {} files to {} (listed in {}):\n",
+        let mut s = format!(
+            "{first}\nwrote {} files to {} (listed in {}):\n",
             w.files.len(),
             w.dir,
             w.manifest
-        ));
+        );
         for f in &w.files {
             s.push_str("  ");
             s.push_str(f);
             s.push('\n');
         }
+        s.push_str(rest);
         s
     }
     fn exit_code(&self) -> i32 {
@@ -158,15 +163,89 @@ impl<R: Report> Report for WithOut<'_, R> {
     }
 }
 
-/// The report as printed: one JSON object and a newline with `json`, else the text report.
-pub fn emit<R: Report>(report: &R, json: bool) -> Result<String, crate::Error> {
-    if json {
-        Ok(to_json(&Versioned {
+/// How a report is printed: `--json` or text, and with `--timing` the wall-clock keys.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Format {
+    pub json: bool,
+    pub timing: bool,
+}
+
+/// The report as printed: one JSON object and a newline with `json` (without its wall-clock
+/// keys unless `timing`), else the text report.
+pub fn emit<R: Report>(report: &R, format: Format) -> Result<String, crate::Error> {
+    if format.json {
+        let text = to_json(&Versioned {
             schema_version: SchemaVersion,
             report,
-        })? + "\n")
+        })?;
+        Ok(if format.timing {
+            text
+        } else {
+            without_timing(&text)
+        } + "\n")
     } else {
         Ok(report.text())
+    }
+}
+
+/// A key that reports wall-clock time: `seconds` or `*_seconds`.
+pub fn is_timing_key(key: &str) -> bool {
+    key == "seconds" || key.ends_with("_seconds")
+}
+
+/// Pretty-printed JSON (serde_json writes one key per line) without its wall-clock keys: a
+/// line `"KEY": number-or-null` of a timing key is dropped, and when it closed its object the
+/// comma of the line before it goes too.
+pub fn without_timing(json: &str) -> String {
+    let mut lines: Vec<&str> = Vec::new();
+    let mut uncomma = Vec::new();
+    for line in json.lines() {
+        let t = line.trim();
+        let timing = t
+            .strip_prefix('"')
+            .and_then(|r| r.split_once("\": "))
+            .is_some_and(|(key, value)| {
+                let v = value.trim_end_matches(',');
+                is_timing_key(key) && (v == "null" || v.parse::<f64>().is_ok())
+            });
+        if timing {
+            if !t.ends_with(',') {
+                if let Some(k) = lines.len().checked_sub(1) {
+                    uncomma.push(k);
+                }
+            }
+        } else {
+            lines.push(line);
+        }
+    }
+    let mut out = String::with_capacity(json.len());
+    for (k, line) in lines.iter().enumerate() {
+        if k > 0 {
+            out.push('\n');
+        }
+        if uncomma.contains(&k) {
+            out.push_str(line.strip_suffix(',').unwrap_or(line));
+        } else {
+            out.push_str(line);
+        }
+    }
+    out
+}
+
+/// The schema of `--json` as printed by default: wall-clock keys are only there with
+/// `--timing`, so no object requires them.
+fn timing_optional(value: &mut serde_json::Value) {
+    match value {
+        serde_json::Value::Object(map) => {
+            if let Some(serde_json::Value::Array(required)) = map.get_mut("required") {
+                required.retain(|k| !k.as_str().is_some_and(is_timing_key));
+            }
+            for v in map.values_mut() {
+                timing_optional(v);
+            }
+        }
+        serde_json::Value::Array(items) => items.iter_mut().for_each(timing_optional),
+        _ => {}
     }
 }
 
@@ -195,5 +274,19 @@ pub fn fmt_fixed(x: f64, decimals: usize) -> String {
         format!("{x:.prec$e}", prec = decimals.min(6))
     } else {
         format!("{x:.decimals$}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn timing_keys_are_dropped_with_their_commas() {
+        let json = "{\n  \"a\": 1,\n  \"solver_seconds\": 0.5,\n  \"b\": {\n    \"x\": 2,\n    \"seconds\": 1.25\n  },\n  \"s\": \"seconds\"\n}";
+        let want = "{\n  \"a\": 1,\n  \"b\": {\n    \"x\": 2\n  },\n  \"s\": \"seconds\"\n}";
+        assert_eq!(without_timing(json), want);
+        let v: serde_json::Value = serde_json::from_str(&without_timing(json)).unwrap();
+        assert_eq!(v["b"]["x"], 2);
     }
 }

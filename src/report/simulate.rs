@@ -47,7 +47,43 @@ fn table(out: &mut String, r: &SimReport) {
     );
 }
 
-fn summary(out: &mut String, r: &SimReport) {
+/// The verdict of one law in one line: its status, final error and Γ(T).
+pub(super) fn verdict_word(r: &SimReport) -> String {
+    let mut w = if r.exit_code() == 0 {
+        "CONVERGED".to_string()
+    } else {
+        r.verdict.status.name().to_uppercase()
+    };
+    if let Some(t) = r.envelope.first_violation {
+        w.push_str(&format!(", ENVELOPE VIOLATED at t = {}", fmt_num(t)));
+    }
+    w
+}
+
+/// Names the two error numbers: the final error (mean over runs) and the largest error over
+/// the last quarter (worst run), beside the criterion.
+fn verdict_detail(r: &SimReport) -> String {
+    let v = &r.verdict;
+    format!(
+        "final error {} (mean over runs), last-quarter max {} (worst run); converged needs the worst run's error at T <= tolerance {} × initial error {} = {} while still decaying",
+        fmt_opt(r.final_error),
+        fmt_opt(v.tail_error),
+        fmt_num(v.tolerance),
+        fmt_num(v.initial_error),
+        fmt_num(v.tolerance * v.initial_error)
+    )
+}
+
+/// Says in plain words when ξ decided no broadcast (the stochastic law then is the
+/// deterministic one, run by run).
+fn xi_plain(r: &SimReport) -> Option<String> {
+    let x = r.xi.as_ref()?;
+    (x.decisive_checks == 0.0).then(|| {
+        "ξ never decided a broadcast in any run: the stochastic law behaved exactly as the deterministic law, run by run".to_string()
+    })
+}
+
+fn summary(out: &mut String, r: &SimReport, seen: &mut Vec<(String, String)>) {
     let _ = writeln!(
         out,
         "  communication rate Γ(T) {}   final error {}   fitted rate {}",
@@ -55,16 +91,13 @@ fn summary(out: &mut String, r: &SimReport) {
         fmt_opt(r.final_error),
         fmt_opt(r.rate)
     );
-    let v = &r.verdict;
-    let _ = write!(
+    let _ = writeln!(
         out,
-        "  verdict: {} (worst run: error {} over the last quarter, tolerance {} × {})",
-        v.status.name(),
-        fmt_opt(v.tail_error),
-        fmt_num(v.tolerance),
-        fmt_num(v.initial_error)
+        "  verdict: {} ({})",
+        r.verdict.status.name(),
+        verdict_detail(r)
     );
-    out.push('\n');
+    let v = &r.verdict;
     if let Some(o) = &v.oscillation {
         let _ = writeln!(
             out,
@@ -114,7 +147,7 @@ fn summary(out: &mut String, r: &SimReport) {
                 out,
                 "  envelope ({}): none — {}",
                 e.source.name(),
-                e.reason.as_deref().unwrap_or("")
+                once(seen, r, e.reason.as_deref().unwrap_or(""))
             );
         }
     }
@@ -149,26 +182,49 @@ fn summary(out: &mut String, r: &SimReport) {
     }
 }
 
+/// `text`, or where it was printed already for another law, a pointer to it.
+fn once(seen: &mut Vec<(String, String)>, r: &SimReport, text: &str) -> String {
+    match seen.iter().find(|(t, _)| t == text) {
+        Some((_, law)) if law != r.law.name() => format!("as for {law} above"),
+        _ => {
+            seen.push((text.to_string(), r.law.name().to_string()));
+            text.to_string()
+        }
+    }
+}
+
 /// The `simulate` report.
 pub fn render_simulate(r: &SimReport) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{} law, {} run(s), horizon {}, check period {}, step {}",
+        "nse-check simulate: {} ({} law, {} run(s)): final error {}, Γ(T) = {}",
+        verdict_word(r),
+        r.law.name(),
+        r.runs,
+        fmt_opt(r.final_error),
+        fmt_opt(r.communication_rate)
+    );
+    if let Some(x) = xi_plain(r) {
+        let _ = writeln!(out, "  {x}");
+    }
+    let _ = writeln!(
+        out,
+        "\n{} law, {} run(s), horizon {}, check period {}, step {}",
         r.law.name(),
         r.runs,
         fmt_num(r.grid.horizon),
         fmt_num(r.grid.check_period),
         fmt_num(r.grid.step)
     );
-    sampled_lines(&mut out, r);
+    sampled_lines(&mut out, r, &mut Vec::new());
     table(&mut out, r);
-    summary(&mut out, r);
+    summary(&mut out, r, &mut Vec::new());
     out
 }
 
 /// The check period against the sampled theorem, and the warning when no theorem covers it.
-fn sampled_lines(out: &mut String, r: &SimReport) {
+fn sampled_lines(out: &mut String, r: &SimReport, seen: &mut Vec<(String, String)>) {
     let s = &r.sampled;
     if s.check_period_source != "file" || s.step_source != "file" {
         let _ = writeln!(
@@ -193,15 +249,61 @@ fn sampled_lines(out: &mut String, r: &SimReport) {
         fmt_opt(s.k_v)
     );
     if let Some(w) = &s.warning {
-        let _ = writeln!(out, "  WARNING: {w}");
+        let _ = writeln!(out, "  WARNING: {}", once(seen, r, w));
     }
 }
 
-/// The `compare` report: Table 1 (metric by law by player), then one block per law.
+/// The `compare` report: the configured law's verdict, Table 1 (law by law: Γ(T), final
+/// error, verdict; then metric by law by player), then one block per law.
 pub fn render_compare(c: &CompareReport) -> String {
     let mut out = String::new();
+    match c.configured() {
+        Some(r) => {
+            let _ = writeln!(
+                out,
+                "nse-check compare: {} for the configured law {} (the exit code follows it; the other laws are reported below)",
+                verdict_word(r),
+                r.law.name()
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "nse-check compare: the configured law {} is not compared: the exit code is the worst of the laws'",
+                c.configured_law.name()
+            );
+        }
+    }
+    if let Some(x) = c
+        .laws
+        .iter()
+        .find(|r| r.law == crate::config::TriggerKind::Stochastic)
+        .and_then(xi_plain)
+    {
+        let _ = writeln!(out, "  {x}");
+    }
     if let Some(first) = c.laws.first() {
-        let _ = writeln!(out, "Table 1: means over runs");
+        let _ = writeln!(out, "\nTable 1: means over runs");
+        let _ = writeln!(
+            out,
+            "  {:<22} {:>12} {:>12}  verdict",
+            "law", "Γ(T)", "final error"
+        );
+        for r in &c.laws {
+            let _ = writeln!(
+                out,
+                "  {:<22} {:>12} {:>12}  {}{}",
+                r.law.name(),
+                fmt_opt(r.communication_rate),
+                fmt_opt(r.final_error),
+                verdict_word(r).to_lowercase(),
+                if r.law == c.configured_law {
+                    "  (configured)"
+                } else {
+                    ""
+                }
+            );
+        }
         row(
             &mut out,
             "player",
@@ -225,11 +327,12 @@ pub fn render_compare(c: &CompareReport) -> String {
             }
         }
     }
+    let mut seen = Vec::new();
     for r in &c.laws {
         let _ = writeln!(out, "\n{} ({} run(s))", r.law.name(), r.runs);
-        sampled_lines(&mut out, r);
+        sampled_lines(&mut out, r, &mut seen);
         table(&mut out, r);
-        summary(&mut out, r);
+        summary(&mut out, r, &mut seen);
     }
     let _ = writeln!(out);
     match c.xi_randomness_ends {

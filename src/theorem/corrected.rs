@@ -164,16 +164,20 @@ pub fn corrected(inp: &TheoremInputs) -> TheoremReport {
     let beta_min = if mu <= 0.0 {
         reasons.insert(
             "beta_min".into(),
-            format!("Assumption 2 fails (μ = {mu:.6e} ≤ 0): the β bound divides by μ"),
+            format!(
+                "Assumption 2 fails (μ = {} ≤ 0): the β bound divides by μ",
+                crate::config::fmt_num(mu)
+            ),
         );
         None
     } else if reduced.is_nan() || reduced <= 0.0 {
         reasons.insert(
             "beta_min".into(),
             format!(
-                "λ = {lambda:.6e} ≤ c4 = 4‖L‖‖PH‖√(Nσ) = {:.6e}: ω2 = β(λ − c4) − 2αC2C3 < 0 for \
+                "λ = {} ≤ c4 = 4‖L‖‖PH‖√(Nσ) = {}: ω2 = β(λ − c4) − 2αC2C3 < 0 for \
                  every β (σ too large)",
-                c.c4
+                crate::config::fmt_num(lambda),
+                crate::config::fmt_num(c.c4)
             ),
         );
         None
@@ -195,7 +199,10 @@ pub fn corrected(inp: &TheoremInputs) -> TheoremReport {
     } else {
         reasons.insert(
             "theta".into(),
-            format!("Θ* = {theta_value:.6e} ≤ 0 at the configured α, β, σ: no decay is certified"),
+            format!(
+                "Θ* = {} ≤ 0 at the configured α, β, σ: no decay is certified",
+                crate::config::fmt_num(theta_value)
+            ),
         );
         None
     };
@@ -233,9 +240,9 @@ pub fn corrected(inp: &TheoremInputs) -> TheoremReport {
          βλ − 2αC2C3 − C4); proofs/ERRATA.md E1"
             .to_string(),
         format!(
-            "c4 = 4‖L‖‖PH‖√(Nσ) from (ex)+(ey)+(V2_12) with ν = 1/(‖L‖‖PH‖√(Nσ)) = {:.6e} \
+            "c4 = 4‖L‖‖PH‖√(Nσ) from (ex)+(ey)+(V2_12) with ν = 1/(‖L‖‖PH‖√(Nσ)) = {} \
              (printed C4 = 2√(2(N−1))‖PH‖ ≥ λ would leave β(λ − C4) < 0)",
-            c.nu
+            crate::config::fmt_num(c.nu)
         ),
         "c5 = νN‖PH‖² (printed N√(2/(N−1))‖PH‖, the same formula at the printed ν); it enters \
          V̇2 multiplied by β"

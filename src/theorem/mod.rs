@@ -197,7 +197,11 @@ pub(crate) fn alpha_max_at(
         Some(bm) => {
             reasons.insert(
                 "alpha_max".into(),
-                format!("β = {beta} ≤ β_min = {bm:.6e}: {label} admits no α > 0"),
+                format!(
+                    "β = {} ≤ β_min = {}: {label} admits no α > 0",
+                    crate::config::fmt_num(beta),
+                    crate::config::fmt_num(bm)
+                ),
             );
             None
         }

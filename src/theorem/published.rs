@@ -96,12 +96,18 @@ pub fn published(inp: &TheoremInputs) -> TheoremReport {
     if mu <= 0.0 {
         reasons.insert(
             "beta_min".into(),
-            format!("Assumption 2 fails (μ = {mu:.6e} ≤ 0): (beta_b) divides by μ"),
+            format!(
+                "Assumption 2 fails (μ = {} ≤ 0): (beta_b) divides by μ",
+                crate::config::fmt_num(mu)
+            ),
         );
     } else if lambda <= 0.0 {
         reasons.insert(
             "beta_min".into(),
-            format!("λ_min(Q) = {lambda:.6e} ≤ 0: Lemma 1's Q is not positive definite"),
+            format!(
+                "λ_min(Q) = {} ≤ 0: Lemma 1's Q is not positive definite",
+                crate::config::fmt_num(lambda)
+            ),
         );
     }
     let beta_min = if usable {
@@ -124,7 +130,10 @@ pub fn published(inp: &TheoremInputs) -> TheoremReport {
     } else {
         reasons.insert(
             "theta".into(),
-            format!("Θ* = {theta_value:.6e} ≤ 0 at the configured α, β: no decay is certified"),
+            format!(
+                "Θ* = {} ≤ 0 at the configured α, β: no decay is certified",
+                crate::config::fmt_num(theta_value)
+            ),
         );
         None
     };

@@ -344,17 +344,17 @@ fn inapplicable(c: &Coefficients, inp: &TheoremInputs, s: &SampledInputs) -> Opt
     }
     if inp.mu <= 0.0 {
         return Some(format!(
-            "Assumption 2 fails (μ = {:.6e} ≤ 0): no decay can be certified",
-            inp.mu
+            "Assumption 2 fails (μ = {} ≤ 0): no decay can be certified",
+            crate::config::fmt_num(inp.mu)
         ));
     }
     if c.omega1 <= 0.0 {
         return Some(format!(
-            "ω1 = {:.6e} ≤ 0: α = {} ≥ 2μ/C1² = {:.6e}, and (V_111) needs 2αμ − α²C1² > 0 \
+            "ω1 = {} ≤ 0: α = {} ≥ 2μ/C1² = {}, and (V_111) needs 2αμ − α²C1² > 0 \
              (ERRATA E2)",
-            c.omega1,
-            inp.alpha,
-            2.0 * inp.mu / (c.c1 * c.c1)
+            crate::config::fmt_num(c.omega1),
+            crate::config::fmt_num(inp.alpha),
+            crate::config::fmt_num(2.0 * inp.mu / (c.c1 * c.c1))
         ));
     }
     if inp.lambda <= 0.0 {
@@ -426,9 +426,10 @@ pub fn sampled(inp: &TheoremInputs, s: &SampledInputs, check: CheckPeriod) -> Sa
         None => {
             let why = match report.h_max {
                 Some(hm) => format!(
-                    "the check period {} is above h_max = {:.6e}: the sampled theorem does not \
+                    "the check period {} is above h_max = {}: the sampled theorem does not \
                      cover checks this slow",
-                    h, hm
+                    crate::config::fmt_num(h),
+                    crate::config::fmt_num(hm)
                 ),
                 None => "the sampled theorem certifies no check period at these parameters".into(),
             };

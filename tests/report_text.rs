@@ -1,0 +1,165 @@
+//! The text reports lead with the answer: the verdict in the first line, then what to change;
+//! the suggestion is honest (applied to the file, `bounds` holds on it); compare's exit code
+//! follows the configured law; one number format.
+
+mod common;
+
+use common::cli::{nse, write_file};
+
+fn example() -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/cournot.toml")
+}
+
+fn run(args: &[&str], file: &std::path::Path) -> (i32, String) {
+    let out = nse()
+        .arg(args[0])
+        .arg(file)
+        .args(&args[1..])
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8(out.stdout).expect("UTF-8"),
+    )
+}
+
+#[test]
+fn bounds_leads_with_the_verdict_and_its_suggestion_holds() {
+    let (code, text) = run(&["bounds"], &example());
+    assert_eq!(code, 1);
+    let first = text.lines().next().unwrap();
+    assert!(first.starts_with("nse-check bounds: FAILS"), "{first}");
+    // the σ_i failures are one line listing the players
+    let sigma: Vec<&str> = text
+        .lines()
+        .take_while(|l| !l.starts_with("Evidence"))
+        .filter(|l| l.contains("sigma_i < sigma_max fails"))
+        .collect();
+    assert_eq!(sigma.len(), 1, "{text}");
+    assert!(sigma[0].contains("players 1, 2, 3, 4"), "{}", sigma[0]);
+    // no α sup where no β works (the corrected theorem at σ = 0.1/d_in has no β_min)
+    let corrected = text.split("Theorem 1 corrected").nth(1).unwrap();
+    let corrected = corrected.split("Theorem 1 for checks").next().unwrap();
+    assert!(!corrected.contains("alpha sup over beta"), "{corrected}");
+
+    let (_, json) = run(&["bounds", "--json"], &example());
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let s = &v["suggestion"];
+    let snippet = s["toml"].as_str().expect("a suggestion");
+    // the order: σ before β before α
+    let keys: Vec<&str> = s["changes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["key"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        &keys[..3],
+        ["algorithm.sigma", "algorithm.beta", "algorithm.alpha"]
+    );
+    assert!(text.contains(snippet), "the text prints the JSON's snippet");
+    assert!(text.contains("short simulation"), "{text}");
+    let g = s["communication"]["rate"].as_f64().unwrap();
+    assert!(g > 0.0 && g <= 1.0);
+
+    // pasted into the file (its keys replaced), bounds holds
+    let patch: toml::Table = snippet.parse().expect("the snippet is TOML");
+    let mut file: toml::Table = std::fs::read_to_string(example()).unwrap().parse().unwrap();
+    for (section, keys) in &patch {
+        let table = file
+            .get_mut(section)
+            .and_then(|t| t.as_table_mut())
+            .expect("the file has the section");
+        for (k, value) in keys.as_table().unwrap() {
+            table.insert(k.clone(), value.clone());
+        }
+    }
+    let patched = write_file(&toml::to_string(&file).unwrap());
+    let (code, text) = run(&["bounds"], patched.path());
+    assert_eq!(code, 0, "{text}");
+    assert!(text.starts_with("nse-check bounds: HOLDS"), "{text}");
+
+    // and so does the --set form
+    let mut args = vec!["bounds".to_string()];
+    for a in s["set"].as_array().unwrap() {
+        args.push("--set".into());
+        args.push(a.as_str().unwrap().into());
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (code, _) = run(&args, &example());
+    assert_eq!(code, 0);
+}
+
+#[test]
+fn compare_exit_code_follows_the_configured_law() {
+    // periodic grows its estimates on the example (every 0.1 is too slow), stochastic converges
+    let laws = ["compare", "--laws", "stochastic,periodic", "--runs", "2"];
+    let (code, text) = run(&laws, &example());
+    assert_eq!(code, 0, "{text}");
+    assert!(
+        text.lines()
+            .next()
+            .unwrap()
+            .contains("CONVERGED for the configured law stochastic"),
+        "{text}"
+    );
+    let table: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !l.starts_with("Table 1"))
+        .collect();
+    assert!(
+        table[1].contains("Γ(T)")
+            && table[1].contains("final error")
+            && table[1].contains("verdict")
+    );
+    assert!(
+        table[3].starts_with("  periodic") && !table[3].contains("converged"),
+        "{}",
+        table[3]
+    );
+    let mut args = laws.to_vec();
+    args.extend(["--set", "simulation.trigger=\"periodic\""]);
+    let (code, text) = run(&args, &example());
+    assert_eq!(code, 1, "{text}");
+    // the envelope's explanation is printed once, the other laws point to it
+    let (_, all) = run(&["compare", "--runs", "2"], &example());
+    let reason = "are not covered by Theorem 1 for checks every h";
+    assert_eq!(
+        all.lines()
+            .filter(|l| l.contains("envelope") && l.contains(reason))
+            .count(),
+        1,
+        "{all}"
+    );
+}
+
+#[test]
+fn json_is_byte_identical_without_timing() {
+    let a = run(&["bounds", "--json"], &example()).1;
+    let b = run(&["bounds", "--json"], &example()).1;
+    assert_eq!(a, b);
+    assert!(!a.contains("seconds\""), "no wall-clock key by default");
+}
+
+#[test]
+fn simulate_names_its_errors_and_leads_with_the_verdict() {
+    let (code, text) = run(&["simulate", "--runs", "2"], &example());
+    assert_eq!(code, 0);
+    assert!(text.starts_with("nse-check simulate: CONVERGED"), "{text}");
+    let v = text.lines().find(|l| l.contains("verdict:")).unwrap();
+    assert!(
+        v.contains("final error") && v.contains("last-quarter max"),
+        "{v}"
+    );
+}
+
+#[test]
+fn one_number_format_in_bounds() {
+    let (_, text) = run(&["bounds"], &example());
+    // six significant digits, no fixed six decimals beside scientific, no 0.00e0
+    assert!(text.contains("Laplacian ||L|| = 3.66777 "), "{text}");
+    assert!(text.contains("Lipschitz l_i = [2.64575, "), "{text}");
+    assert!(!text.contains("0.00e0"), "{text}");
+    assert!(!text.contains("2.000000"), "{text}");
+    assert!(!text.contains("e0 "), "{text}");
+}
