@@ -87,7 +87,7 @@ fn every_bounds_number_on_the_two_player_case() {
     assert!(r
         .verdict_reasons
         .iter()
-        .any(|w| w.contains("checks every 0.010000 (file)") && w.contains("h_max")));
+        .any(|w| w.contains("checks every 0.01 (file)") && w.contains("h_max")));
     let fast = bounds(
         &Problem::from_toml_str(&two_player_fast()).unwrap(),
         &BoundsOptions::default(),
@@ -176,7 +176,7 @@ fn corrected_numbers_on_the_two_player_case() {
     assert!(r
         .verdict_reasons
         .iter()
-        .any(|w| w.starts_with("sigma_1 < sigma_max")));
+        .any(|w| w.starts_with("sigma_i < sigma_max fails for player") && w.contains(" 1")));
 }
 
 #[test]
