@@ -134,7 +134,10 @@ fn periodic_json_has_the_sampled_keys_and_continuous_says_what_it_assumes() {
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    let line = text.lines().find(|l| l.contains("VERIFIED")).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("VERIFIED"))
+        .unwrap();
     assert!(line.contains("assumes continuous broadcasting"), "{line}");
     assert!(line.contains("y_ii driven by consensus"), "{line}");
 }
