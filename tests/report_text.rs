@@ -163,3 +163,16 @@ fn one_number_format_in_bounds() {
     assert!(!text.contains("2.000000"), "{text}");
     assert!(!text.contains("e0 "), "{text}");
 }
+
+#[test]
+fn ne_leads_with_the_verdict_and_names_the_lipschitz_constant() {
+    let (code, text) = run(&["ne"], &example());
+    assert_eq!(code, 0);
+    let first = text.lines().next().unwrap();
+    assert!(
+        first.starts_with("nse-check ne: CERTIFIED: x* = [4.8, 3.8, 2.8, 1.8]"),
+        "{first}"
+    );
+    assert!(text.contains("Lipschitz L_F = 5"), "{text}");
+    assert!(!text.contains("L = "), "{text}");
+}

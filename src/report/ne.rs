@@ -10,9 +10,17 @@ use std::fmt::Write;
 pub fn render_ne(r: &NeReport) -> String {
     let e = &r.equilibrium;
     let mut out = String::new();
+    let xs: Vec<String> = e.x.iter().map(|v| fmt_num(*v)).collect();
     let _ = writeln!(
         out,
-        "nse-check ne: Nash equilibrium as the solution of VI(X, F) ({})",
+        "nse-check ne: {}: x* = [{}], error bound {} (Nash equilibrium as the solution of VI(X, F), {})",
+        if e.certified {
+            "CERTIFIED"
+        } else {
+            "UNCERTIFIED"
+        },
+        xs.join(", "),
+        fmt_opt(e.error_bound),
         e.method.name()
     );
     let _ = writeln!(out, "\n  player  x*");
@@ -24,22 +32,22 @@ pub fn render_ne(r: &NeReport) -> String {
             },
             None => "",
         };
-        let _ = writeln!(out, "  {:>6}  {}{mark}", i + 1, super::fmt_fixed(*x, 9));
+        let _ = writeln!(out, "  {:>6}  {}{mark}", i + 1, fmt_num(*x));
     }
     let _ = writeln!(out, "\nCertificate");
     let _ = writeln!(
         out,
-        "  natural residual ||x - P_X(x - F(x))||  {:.3e}",
-        e.residual
+        "  natural residual ||x - P_X(x - F(x))||  {}",
+        fmt_num(e.residual)
     );
     let _ = writeln!(
         out,
-        "  error bound (1 + L)/mu * r              {}",
+        "  error bound (1 + L_F)/mu * r            {}",
         fmt_opt(e.error_bound)
     );
     let _ = writeln!(
         out,
-        "  mu = {}   L = {}",
+        "  mu = {}   Lipschitz L_F = {}",
         fmt_num(e.mu),
         fmt_num(e.lipschitz)
     );
