@@ -78,6 +78,11 @@ fn bounds_leads_with_the_verdict_and_its_suggestion_holds() {
     let (code, text) = run(&["bounds"], patched.path());
     assert_eq!(code, 0, "{text}");
     assert!(text.starts_with("nse-check bounds: HOLDS"), "{text}");
+    // a passing file is told its own communication cost
+    assert!(
+        text.contains("Communication of the file's configuration: Gamma(T) = "),
+        "{text}"
+    );
 
     // and so does the --set form
     let mut args = vec!["bounds".to_string()];

@@ -140,6 +140,9 @@ pub struct BoundsReport {
     /// holds, when none was found or none was asked for: see `suggestion_reason`).
     pub suggestion: Option<super::suggest::Suggestion>,
     pub suggestion_reason: Option<String>,
+    /// When the verdict holds: Γ(T) of the file's configuration from a short simulation (a
+    /// failing verdict's suggestion carries its own), `null` otherwise.
+    pub communication: Option<super::suggest::Communication>,
 }
 
 impl BoundsReport {
@@ -244,7 +247,11 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
         verdict_reasons,
         suggestion: None,
         suggestion_reason: None,
+        communication: None,
     };
+    if options.suggest && report.verdict == BoundsVerdict::Holds {
+        report.communication = super::suggest::short_simulation(problem).ok();
+    }
     if options.suggest {
         match super::suggest::suggest(problem, &report, options) {
             Ok(s) => report.suggestion = Some(s),

@@ -388,7 +388,7 @@ fn finish(candidate: &Problem, changes: Vec<Change>) -> Suggestion {
 
 /// Γ(T) of `problem` from [`SHORT_RUNS`] runs of its law at its seed, over its horizon or the
 /// first [`SHORT_CHECKS`] checks when that is shorter.
-fn short_simulation(problem: &Problem) -> Result<Communication, String> {
+pub(crate) fn short_simulation(problem: &Problem) -> Result<Communication, String> {
     let mut problem = problem.clone();
     let sim = problem
         .simulation

@@ -291,6 +291,9 @@ fn verdict_line(out: &mut String, r: &BoundsReport) {
                 fmt_num(r.sampled.check_period),
                 fmt_opt(r.sampled.k_v)
             );
+            if let Some(c) = &r.communication {
+                communication_line(out, c, "the file's configuration");
+            }
         }
         BoundsVerdict::Fails => {
             let _ = writeln!(
@@ -345,20 +348,8 @@ fn what_to_change(out: &mut String, r: &BoundsReport) {
     let _ = writeln!(out, "\nor run with: {}", sets.join(" "));
     match &s.communication {
         Some(c) => {
-            let _ = writeln!(
-                out,
-                "\nCommunication of the suggestion: Gamma(T) = {} (short simulation: {} runs of the {} law, seed {}, horizon {}){}",
-                fmt_opt(c.rate),
-                c.runs,
-                c.law.name(),
-                c.seed,
-                fmt_num(c.horizon),
-                if c.high {
-                    "\n  warning: players broadcast at most checks; event triggering saves little"
-                } else {
-                    ""
-                }
-            );
+            out.push('\n');
+            communication_line(out, c, "the suggestion");
         }
         None => {
             let _ = writeln!(
@@ -368,4 +359,22 @@ fn what_to_change(out: &mut String, r: &BoundsReport) {
             );
         }
     }
+}
+
+/// Γ(T) of a short simulation of `what`, with the warning when it is high.
+fn communication_line(out: &mut String, c: &crate::audit::suggest::Communication, what: &str) {
+    let _ = writeln!(
+        out,
+        "Communication of {what}: Gamma(T) = {} (short simulation: {} runs of the {} law, seed {}, horizon {}){}",
+        fmt_opt(c.rate),
+        c.runs,
+        c.law.name(),
+        c.seed,
+        fmt_num(c.horizon),
+        if c.high {
+            "\n  warning: players broadcast at most checks; event triggering saves little"
+        } else {
+            ""
+        }
+    );
 }
