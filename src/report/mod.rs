@@ -178,15 +178,15 @@ pub struct Format {
 /// keys unless `timing`), else the text report.
 pub fn emit<R: Report>(report: &R, format: Format) -> Result<String, crate::Error> {
     if format.json {
-        let text = to_json(&Versioned {
+        let mut value = serde_json::to_value(Versioned {
             schema_version: SchemaVersion,
             report,
-        })?;
-        Ok(if format.timing {
-            text
-        } else {
-            without_timing(&text)
-        } + "\n")
+        })
+        .map_err(|e| crate::Error::Computation(e.to_string()))?;
+        if !format.timing {
+            drop_timing(&mut value);
+        }
+        Ok(to_json(&value)? + "\n")
     } else {
         Ok(report.text())
     }
@@ -197,43 +197,18 @@ pub fn is_timing_key(key: &str) -> bool {
     key == "seconds" || key.ends_with("_seconds")
 }
 
-/// Pretty-printed JSON (serde_json writes one key per line) without its wall-clock keys: a
-/// line `"KEY": number-or-null` of a timing key is dropped, and when it closed its object the
-/// comma of the line before it goes too.
-pub fn without_timing(json: &str) -> String {
-    let mut lines: Vec<&str> = Vec::new();
-    let mut uncomma = Vec::new();
-    for line in json.lines() {
-        let t = line.trim();
-        let timing = t
-            .strip_prefix('"')
-            .and_then(|r| r.split_once("\": "))
-            .is_some_and(|(key, value)| {
-                let v = value.trim_end_matches(',');
-                is_timing_key(key) && (v == "null" || v.parse::<f64>().is_ok())
-            });
-        if timing {
-            if !t.ends_with(',') {
-                if let Some(k) = lines.len().checked_sub(1) {
-                    uncomma.push(k);
-                }
-            }
-        } else {
-            lines.push(line);
+/// Removes every wall-clock key ([`is_timing_key`]) from the objects of `value`, at any depth,
+/// so that two runs on the same input print the same bytes (the other keys keep their order:
+/// serde_json's `preserve_order`).
+pub fn drop_timing(value: &mut serde_json::Value) {
+    match value {
+        serde_json::Value::Object(map) => {
+            map.retain(|k, _| !is_timing_key(k));
+            map.values_mut().for_each(drop_timing);
         }
+        serde_json::Value::Array(items) => items.iter_mut().for_each(drop_timing),
+        _ => {}
     }
-    let mut out = String::with_capacity(json.len());
-    for (k, line) in lines.iter().enumerate() {
-        if k > 0 {
-            out.push('\n');
-        }
-        if uncomma.contains(&k) {
-            out.push_str(line.strip_suffix(',').unwrap_or(line));
-        } else {
-            out.push_str(line);
-        }
-    }
-    out
 }
 
 /// The schema of `--json` as printed by default: wall-clock keys are only there with
@@ -286,11 +261,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn timing_keys_are_dropped_with_their_commas() {
-        let json = "{\n  \"a\": 1,\n  \"solver_seconds\": 0.5,\n  \"b\": {\n    \"x\": 2,\n    \"seconds\": 1.25\n  },\n  \"s\": \"seconds\"\n}";
-        let want = "{\n  \"a\": 1,\n  \"b\": {\n    \"x\": 2\n  },\n  \"s\": \"seconds\"\n}";
-        assert_eq!(without_timing(json), want);
-        let v: serde_json::Value = serde_json::from_str(&without_timing(json)).unwrap();
-        assert_eq!(v["b"]["x"], 2);
+    fn timing_keys_are_dropped_at_every_depth_and_order_is_kept() {
+        let mut v: serde_json::Value = serde_json::from_str(
+            r#"{"z": 1, "solver_seconds": 0.5, "b": {"x": 2, "seconds": 1.25, "rows": [{"seconds": 3, "y": 4}]}, "s": "seconds"}"#,
+        )
+        .unwrap();
+        drop_timing(&mut v);
+        assert_eq!(
+            serde_json::to_string(&v).unwrap(),
+            r#"{"z":1,"b":{"x":2,"rows":[{"y":4}]},"s":"seconds"}"#
+        );
     }
 }
