@@ -18,6 +18,7 @@ use crate::equilibrium::ViSolver;
 use crate::explore::grid::{Axis, Shard};
 use crate::explore::topology::Family;
 use crate::lyapunov::PStrategy;
+use crate::report::plots::Format;
 use crate::sim::{OwnEstimate, SimOptions};
 use crate::Error;
 use clap::builder::PossibleValue;
@@ -185,6 +186,9 @@ pub enum Command {
         shard: Option<Shard>,
         #[command(flatten)]
         explore: ExploreArgs,
+        // --out DIR: the rows' CSV and heat maps of the main columns over the first two axes
+        #[command(flatten)]
+        output: OutArgs,
     },
     /// Joins the outputs of `sweep --shard I/N` (CSV or JSON lines) into the output of the
     /// whole sweep, byte for byte.
@@ -251,19 +255,39 @@ pub enum SchemaOf {
     Certify,
 }
 
+/// `--out`, `--force` and `--format` of `simulate`, `compare` and `sweep`.
+#[derive(clap::Args)]
+pub struct OutArgs {
+    /// Write CSV files and figures to this directory (with a manifest of what was written;
+    /// files nse-check did not write are never overwritten without --force).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// With --out: overwrite files in the directory that nse-check did not write.
+    #[arg(long, requires = "out")]
+    pub force: bool,
+    /// With --out: the figures' formats, comma-separated: svg, png, pdf [default: svg].
+    #[arg(long, value_enum, value_delimiter = ',', requires = "out")]
+    pub format: Vec<Format>,
+}
+
+impl OutArgs {
+    fn request(&self) -> Option<OutRequest> {
+        self.out.clone().map(|dir| OutRequest {
+            dir,
+            force: self.force,
+            formats: self.format.clone(),
+        })
+    }
+}
+
 /// The flags of `simulate` and `compare`.
 #[derive(clap::Args)]
 pub struct SimArgs {
     /// Number of Monte Carlo runs (default: simulation.runs).
     #[arg(long, value_parser = parse_positive_count, allow_negative_numbers = true)]
     pub runs: Option<u64>,
-    /// Write CSV trajectories and SVG figures to this directory (with a manifest of what was
-    /// written; files nse-check did not write are never overwritten without --force).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// With --out: overwrite files in the directory that nse-check did not write.
-    #[arg(long, requires = "out")]
-    pub force: bool,
+    #[command(flatten)]
+    pub output: OutArgs,
     /// Converged needs the worst run's error at the horizon to be at most
     /// tolerance * ||x(0) - x*|| while still decaying.
     #[arg(long, default_value_t = 1e-2, allow_hyphen_values = true)]
@@ -365,10 +389,12 @@ pub enum Request {
     Schema(SchemaOf),
 }
 
-/// `--out` of `simulate` and `compare`.
+/// `--out` of `simulate`, `compare` and `sweep`.
 pub struct OutRequest {
     pub dir: PathBuf,
     pub force: bool,
+    /// `--format` (empty: SVG).
+    pub formats: Vec<Format>,
 }
 
 impl Cli {
@@ -402,15 +428,13 @@ impl Command {
         }
     }
 
-    /// `--out` of `simulate` and `compare`.
+    /// `--out` of `simulate`, `compare` and `sweep`.
     pub fn out(&self) -> Option<OutRequest> {
         match self {
             Command::Simulate { common, .. } | Command::Compare { common, .. } => {
-                common.out.clone().map(|dir| OutRequest {
-                    dir,
-                    force: common.force,
-                })
+                common.output.request()
             }
+            Command::Sweep { output, .. } => output.request(),
             _ => None,
         }
     }
@@ -577,7 +601,7 @@ impl SimArgs {
         Ok(SimOptions {
             tolerance: t,
             runs: self.runs()?,
-            record_trajectory: self.out.is_some(),
+            record_trajectory: self.output.out.is_some(),
             progress: true,
             own_estimate: self.own_estimate,
         })
@@ -589,7 +613,7 @@ impl SimArgs {
             laws,
             runs: self.runs()?.map(|r| r as u64),
             threads: self.threads()?.unwrap_or_else(rayon::current_num_threads),
-            out: self.out.is_some(),
+            out: self.output.out.is_some(),
         })
     }
 }

@@ -5,7 +5,7 @@ use clap::Parser;
 use nse_check::audit;
 use nse_check::cli::{Cli, OutRequest, Request};
 use nse_check::config::{read_game_text, Problem};
-use nse_check::report::figures::{planned_files, OutDir, WriteOptions};
+use nse_check::report::figures::{self, planned_files, OutDir, WriteOptions};
 use nse_check::report::{self, Report, WithOut};
 use std::io::Write;
 use std::process::ExitCode;
@@ -82,19 +82,30 @@ fn run(cli: Cli) -> Result<i32, Stop> {
         ),
         Request::Sweep(options) => {
             use audit::explore::sweep;
+            let mut dir = out.as_ref().map(|o| OutDir::open(&o.dir)).transpose()?;
+            let lock = dir.as_mut().map(|d| d.lock()).transpose()?;
             let rows = sweep::sweep(&text, &input.sets, &options)?;
-            let mut s = if json {
-                String::new()
-            } else {
-                sweep::csv_header(&options.axes)
-            };
-            for row in &rows {
-                s.push_str(&if json {
-                    sweep::json_line(row)?
-                } else {
-                    sweep::csv_row(row)
-                });
+            let csv: String = std::iter::once(sweep::csv_header(&options.axes))
+                .chain(rows.iter().map(sweep::csv_row))
+                .collect();
+            if let (Some(lock), Some(o)) = (&lock, &out) {
+                let write = out_options(o, None);
+                let files = figures::sweep_files(&o.dir, &csv, &options.axes, &rows, &write)?;
+                let written = lock.write_files(files, &write)?;
+                say(&format!(
+                    "wrote {} files to {} (listed in {})",
+                    written.files.len(),
+                    written.dir,
+                    written.manifest
+                ));
             }
+            let s = if json {
+                rows.iter()
+                    .map(sweep::json_line)
+                    .collect::<Result<String, _>>()?
+            } else {
+                csv
+            };
             print(&s, 0)?;
             Ok(0)
         }
@@ -105,14 +116,16 @@ fn run(cli: Cli) -> Result<i32, Stop> {
         Request::Ne(options) => emit(&audit::ne(&problem, &options)?, json),
         Request::Simulate(options) => {
             let names: Vec<&str> = options.law_of(&problem).iter().map(|k| k.name()).collect();
-            with_out(out, &names, json, || {
+            with_out(out, &names, &problem, json, || {
                 let (r, runs) = audit::run_simulate(&problem, &options)?;
                 Ok((r, vec![runs]))
             })
         }
         Request::Compare(options) => {
             let names: Vec<&str> = options.laws.iter().map(|k| k.name()).collect();
-            with_out(out, &names, json, || audit::run_compare(&problem, &options))
+            with_out(out, &names, &problem, json, || {
+                audit::run_compare(&problem, &options)
+            })
         }
     }
 }
@@ -138,34 +151,28 @@ fn merge(files: &[std::path::PathBuf]) -> Result<i32, Stop> {
 fn with_out<R: Report + HasLaws>(
     out: Option<OutRequest>,
     names: &[&str],
+    problem: &Problem,
     json: bool,
     run: impl FnOnce() -> Result<(R, Vec<Vec<nse_check::sim::RunOutput>>), nse_check::Error>,
 ) -> Result<i32, Stop> {
     let mut dir = out.as_ref().map(|o| OutDir::open(&o.dir)).transpose()?;
     let lock = dir.as_mut().map(|d| d.lock()).transpose()?;
     let force = out.as_ref().is_some_and(|o| o.force);
-    if let Some(lock) = &lock {
+    if let (Some(lock), Some(o)) = (&lock, &out) {
         if !names.is_empty() {
-            lock.check(&planned_files(names), force)?;
+            lock.check(&planned_files(names, &o.formats), force)?;
         }
     }
     let (r, runs) = run()?;
-    match &lock {
-        None => emit(&r, json),
-        Some(lock) => {
+    match (&lock, &out) {
+        (Some(lock), Some(o)) => {
             let pairs: Vec<_> = r
                 .laws()
                 .into_iter()
                 .zip(&runs)
                 .map(|(l, o)| (l, o.as_slice()))
                 .collect();
-            let written = lock.write(
-                &pairs,
-                &WriteOptions {
-                    force,
-                    command: command_line(),
-                },
-            )?;
+            let written = lock.write(&pairs, &out_options(o, Some(problem)))?;
             emit(
                 &WithOut {
                     report: &r,
@@ -174,6 +181,17 @@ fn with_out<R: Report + HasLaws>(
                 json,
             )
         }
+        _ => emit(&r, json),
+    }
+}
+
+/// The options of an `--out` write: `--force`, `--format`, the command line, the digraph.
+fn out_options(o: &OutRequest, problem: Option<&Problem>) -> WriteOptions {
+    WriteOptions {
+        force: o.force,
+        command: command_line(),
+        formats: o.formats.clone(),
+        network: problem.map(|p| p.network.clone()),
     }
 }
 

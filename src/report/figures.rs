@@ -1,6 +1,8 @@
-//! `--out DIR`: CSV trajectories and SVG figures (plotters, SVG backend only), like the paper's
-//! Figs. 2–5: actions and estimates with x* dashed, broadcast instants per player, Γ(t) per law,
-//! and the error on a log scale.
+//! `--out DIR`: CSV trajectories and the figures of [`super::plots`] in the paper's layout
+//! (Fig. 1 the digraph, Fig. 2 actions and estimates, Fig. 3 broadcast instants with the
+//! inter-event intervals, Fig. 4 Γ(t), Fig. 5 the error, and V(t) against Theorem 1's
+//! envelope), each as SVG, PNG and/or PDF (`--format`). The trajectory and the per-run
+//! figures are run 0's; runs count from 0, players from 1.
 //!
 //! Writing is safe against the usual accidents:
 //! - one writer at a time: an exclusive lock on `DIR/.nse-check.lock` (fd-lock); a second
@@ -14,8 +16,9 @@
 //!   overwritten unless `force` is given.
 
 use super::csv::{events_csv, series_csv, trajectory_csv};
-use super::svg::{actions_svg, broadcasts_svg, error_svg, rate_svg};
+use super::plots::{self, Format};
 use crate::audit::SimReport;
+use crate::network::Digraph;
 use crate::sim::RunOutput;
 use crate::Error;
 use serde::{Deserialize, Serialize};
@@ -34,10 +37,6 @@ fn out_error(path: &Path, message: impl std::fmt::Display) -> Error {
         path: path.display().to_string(),
         message: message.to_string(),
     }
-}
-
-pub(super) fn plot_error(path: &Path, e: impl std::fmt::Display) -> Error {
-    out_error(path, e)
 }
 
 /// One file of a manifest.
@@ -109,6 +108,23 @@ pub struct WriteOptions {
     pub force: bool,
     /// The command line, for the manifest.
     pub command: Vec<String>,
+    /// The figures' formats (`--format`; empty: SVG only).
+    pub formats: Vec<Format>,
+    /// The game's digraph, drawn as `topology` (the paper's Fig. 1) when given.
+    pub network: Option<Digraph>,
+}
+
+impl WriteOptions {
+    /// The formats, SVG when none is given, each once.
+    pub fn formats(&self) -> Vec<Format> {
+        let mut f = self.formats.clone();
+        if f.is_empty() {
+            f.push(Format::Svg);
+        }
+        f.sort();
+        f.dedup();
+        f
+    }
 }
 
 /// An `--out` directory with its lock file open.
@@ -243,7 +259,17 @@ impl OutLock<'_> {
         laws: &[(&SimReport, &[RunOutput])],
         options: &WriteOptions,
     ) -> Result<Written, Error> {
-        let files = render_all(self.dir, laws)?;
+        let files = render_all(self.dir, laws, options)?;
+        self.write_files(files, options)
+    }
+
+    /// Writes `files` (name, contents), each in full under a temporary name first, then
+    /// renamed into place, then the manifest.
+    pub fn write_files(
+        &self,
+        files: Vec<(String, Vec<u8>)>,
+        options: &WriteOptions,
+    ) -> Result<Written, Error> {
         let names: Vec<String> = files.iter().map(|(n, _)| n.clone()).collect();
         self.check(&names, options.force)?;
         let previous = self.manifest(options.force)?;
@@ -345,23 +371,36 @@ fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     result
 }
 
-/// The names [`OutLock::write`] writes for these laws (the trajectory and the actions figure
-/// of run 0 included).
-pub fn planned_files(laws: &[&str]) -> Vec<String> {
+/// The figures of each law (run 0), without their extension.
+const LAW_FIGURES: [&str; 4] = ["actions", "broadcasts", "intervals", "lyapunov"];
+/// The figures of all laws together, and the digraph's.
+const SHARED_FIGURES: [&str; 3] = ["rate", "error", "topology"];
+
+/// The names [`OutLock::write`] writes for these laws in these formats (SVG when none is
+/// given; the trajectory and the actions figure of run 0 included).
+pub fn planned_files(laws: &[&str], formats: &[Format]) -> Vec<String> {
+    let options = WriteOptions {
+        formats: formats.to_vec(),
+        ..WriteOptions::default()
+    };
+    let formats = options.formats();
+    let figure = |stem: String, names: &mut Vec<String>| {
+        for f in &formats {
+            names.push(format!("{stem}.{}", f.extension()));
+        }
+    };
     let mut names = Vec::new();
     for law in laws {
-        for suffix in [
-            "series.csv",
-            "events.csv",
-            "trajectory.csv",
-            "actions.svg",
-            "broadcasts.svg",
-        ] {
+        for suffix in ["series.csv", "events.csv", "trajectory.csv"] {
             names.push(format!("{law}_{suffix}"));
         }
+        for fig in LAW_FIGURES {
+            figure(format!("{law}_{fig}"), &mut names);
+        }
     }
-    names.push("rate.svg".into());
-    names.push("error.svg".into());
+    for fig in SHARED_FIGURES {
+        figure(fig.to_string(), &mut names);
+    }
     names
 }
 
@@ -382,12 +421,36 @@ pub fn write_all_with(
     lock.write(laws, options)
 }
 
+/// A figure in every format asked for: (name, contents) per format.
+pub fn figure_files(
+    dir: &Path,
+    stem: &str,
+    svg: &str,
+    formats: &[Format],
+) -> Result<Vec<(String, Vec<u8>)>, Error> {
+    formats
+        .iter()
+        .map(|f| {
+            let name = format!("{stem}.{}", f.extension());
+            plots::render(svg, *f)
+                .map(|bytes| (name.clone(), bytes))
+                .map_err(|e| out_error(&dir.join(&name), e))
+        })
+        .collect()
+}
+
 /// Every file's name and contents, in memory (nothing is written yet).
 fn render_all(
     dir: &Path,
     laws: &[(&SimReport, &[RunOutput])],
+    options: &WriteOptions,
 ) -> Result<Vec<(String, Vec<u8>)>, Error> {
+    let formats = options.formats();
     let mut files: Vec<(String, Vec<u8>)> = Vec::new();
+    let figure = |files: &mut Vec<(String, Vec<u8>)>, stem: String, svg: plots::Figure| {
+        let svg = svg.map_err(|e| out_error(&dir.join(format!("{stem}.svg")), e))?;
+        figure_files(dir, &stem, &svg, &formats).map(|f| files.extend(f))
+    };
     for (report, runs) in laws {
         let law = report.law.name();
         files.push((format!("{law}_series.csv"), series_csv(report).into_bytes()));
@@ -398,23 +461,51 @@ fn render_all(
                     format!("{law}_trajectory.csv"),
                     trajectory_csv(run0).into_bytes(),
                 ));
-                let name = format!("{law}_actions.svg");
-                let svg = actions_svg(&dir.join(&name), report, run0)?;
-                files.push((name, svg.into_bytes()));
+                figure(
+                    &mut files,
+                    format!("{law}_actions"),
+                    plots::actions_svg(report, run0),
+                )?;
             }
-            let name = format!("{law}_broadcasts.svg");
-            let svg = broadcasts_svg(&dir.join(&name), report, run0)?;
-            files.push((name, svg.into_bytes()));
+            figure(
+                &mut files,
+                format!("{law}_broadcasts"),
+                plots::broadcasts_svg(report, run0),
+            )?;
+            figure(
+                &mut files,
+                format!("{law}_intervals"),
+                plots::intervals_svg(report, run0),
+            )?;
+            figure(
+                &mut files,
+                format!("{law}_lyapunov"),
+                plots::lyapunov_svg(report, run0),
+            )?;
         }
     }
     let reports: Vec<&SimReport> = laws.iter().map(|(r, _)| *r).collect();
-    files.push((
-        "rate.svg".into(),
-        rate_svg(&dir.join("rate.svg"), &reports)?.into_bytes(),
-    ));
-    files.push((
-        "error.svg".into(),
-        error_svg(&dir.join("error.svg"), &reports)?.into_bytes(),
-    ));
+    figure(&mut files, "rate".into(), plots::rate_svg(&reports))?;
+    figure(&mut files, "error".into(), plots::error_svg(&reports))?;
+    if let Some(g) = &options.network {
+        figure(&mut files, "topology".into(), plots::topology_svg(g))?;
+    }
+    Ok(files)
+}
+
+/// The files of `sweep --out`: the rows as CSV (`sweep.csv`, the columns of the command's
+/// CSV output) and the heat maps of [`plots::sweep_figures`] in every format asked for.
+pub fn sweep_files(
+    dir: &Path,
+    csv: &str,
+    axes: &[crate::explore::grid::Axis],
+    rows: &[crate::audit::explore::sweep::SweepRow],
+    options: &WriteOptions,
+) -> Result<Vec<(String, Vec<u8>)>, Error> {
+    let mut files = vec![("sweep.csv".to_string(), csv.as_bytes().to_vec())];
+    for (stem, svg) in plots::sweep_figures(axes, rows) {
+        let svg = svg.map_err(|e| out_error(&dir.join(format!("{stem}.svg")), e))?;
+        files.extend(figure_files(dir, &stem, &svg, &options.formats())?);
+    }
     Ok(files)
 }

@@ -9,8 +9,8 @@ pub mod csv;
 mod explore;
 pub mod figures;
 mod ne;
+pub mod plots;
 mod simulate;
-mod svg;
 
 pub use bounds::render_bounds;
 pub use certify::render_certify;
