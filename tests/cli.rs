@@ -810,7 +810,8 @@ fn out_writes_a_manifest_and_lists_its_files() {
         .iter()
         .any(|a| a == "simulate"));
     let files = manifest["files"].as_array().unwrap();
-    assert_eq!(files.len(), 7);
+    // 3 CSV files, 4 figures of the law (actions, broadcasts, intervals, V(t)), rate, error, topology
+    assert_eq!(files.len(), 10);
     for f in files {
         let name = f["name"].as_str().unwrap();
         let bytes = std::fs::metadata(dir.path().join(name)).unwrap().len();
@@ -826,7 +827,7 @@ fn out_writes_a_manifest_and_lists_its_files() {
     let (code, out, err) = simulate_out(dir.path(), &["--json"]);
     assert!(code == 0 || code == 1, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(v["out"]["files"].as_array().unwrap().len(), 7);
+    assert_eq!(v["out"]["files"].as_array().unwrap().len(), 10);
     assert!(v["law"].is_string());
 }
 

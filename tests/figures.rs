@@ -121,7 +121,10 @@ fn compare_with_the_periodic_law_stays_under_a_megabyte_per_file() {
         let path = entry.unwrap().path();
         let size = std::fs::metadata(&path).unwrap().len();
         assert!(size < MB, "{} is {size} bytes", path.display());
-        if matches!(path.extension().and_then(|e| e.to_str()), Some("svg" | "png")) {
+        if matches!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("svg" | "png")
+        ) {
             check_file(&path);
             figures += 1;
         }
@@ -176,7 +179,11 @@ fn sweep_out_writes_heat_maps() {
     assert_eq!(out.status.code(), Some(0), "{err}");
     let csv = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 7);
-    for stem in ["sweep_verdict", "sweep_communication_rate", "sweep_final_error"] {
+    for stem in [
+        "sweep_verdict",
+        "sweep_communication_rate",
+        "sweep_final_error",
+    ] {
         for ext in ["svg", "png"] {
             check_file(&dir.path().join(format!("{stem}.{ext}")));
         }

@@ -5,13 +5,12 @@
 //! y(0), x* widened by half its span, and the caption says so.
 
 use super::style::{
-    colour, draw_curve, fail, finite_range, font, legend_above, legend_height, note, tick_label,
-    LogAxis, GREY, LABEL, NOTE, TICK, TITLE, WIDTH,
+    colour, draw_curve, fail, finite_range, font, legend_height, note, note_height, tick_label,
+    titled_with_legend, LogAxis, Mark, GREY, LABEL, TICK, TITLE, WIDTH,
 };
 use super::Figure;
 use crate::audit::SimReport;
 use crate::sim::RunOutput;
-use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 /// `k` in subscript digits.
@@ -69,9 +68,19 @@ pub fn actions_svg(r: &SimReport, run: &RunOutput) -> Figure {
         })
         .collect();
     let err_axis = LogAxis::fit(errors.iter().flatten().map(|p| p.1));
-    let entries = 3;
-    let top = legend_height(entries) + 10;
-    let upper_h = 330 + top;
+    let entries = [
+        ("actions x_j, colour = player j".to_string(), Mark::Curve(0)),
+        (
+            "x*_j dashed, labelled on the right".to_string(),
+            Mark::Dashed,
+        ),
+        (
+            "estimates y_ij of x_j: min–max band".to_string(),
+            Mark::Fill(GREY.mix(0.6)),
+        ),
+    ];
+    let top = legend_height(entries.len()) + 4 + TITLE + 8;
+    let upper_h = 310 + top;
     let lower_h = 240;
     let caption = if clipped {
         Some(format!(
@@ -84,22 +93,19 @@ pub fn actions_svg(r: &SimReport, run: &RunOutput) -> Figure {
     } else {
         None
     };
-    let bottom = if caption.is_some() { NOTE + 10 } else { 0 };
+    let bottom = note_height(caption.as_deref());
     let y_area = LABEL + TICK * 3 + 12;
     let mut svg = String::new();
     {
-        let root =
-            SVGBackend::with_string(&mut svg, (WIDTH, upper_h + lower_h + bottom)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, upper_h + lower_h + bottom))
+            .into_drawing_area();
         root.fill(&WHITE).map_err(fail)?;
         let (upper, rest) = root.split_vertically(upper_h);
         let (lower, _) = rest.split_vertically(lower_h);
+        let title = format!("Actions and estimates ({}, run 0)", r.law.name());
+        let upper = titled_with_legend(&upper, &title, &entries, y_area + 8)?;
         let mut chart = ChartBuilder::on(&upper)
-            .caption(
-                format!("Actions and estimates ({}, run 0)", r.law.name()),
-                font(TITLE),
-            )
             .margin(8)
-            .margin_top(top)
             .margin_right(44)
             .x_label_area_size(TICK + 10)
             .y_label_area_size(y_area)
@@ -125,8 +131,11 @@ pub fn actions_svg(r: &SimReport, run: &RunOutput) -> Figure {
                     (*t, clip((0..n).map(|i| y[i * n + j]).fold(start, pick)))
                 }
             };
-            let mut pts: Vec<(f64, f64)> =
-                times.iter().zip(ys).map(band(f64::min, f64::INFINITY)).collect();
+            let mut pts: Vec<(f64, f64)> = times
+                .iter()
+                .zip(ys)
+                .map(band(f64::min, f64::INFINITY))
+                .collect();
             pts.extend(
                 times
                     .iter()
@@ -135,24 +144,15 @@ pub fn actions_svg(r: &SimReport, run: &RunOutput) -> Figure {
                     .map(band(f64::max, f64::NEG_INFINITY)),
             );
             let fill = colour(j).mix(0.14).filled();
-            let anno = chart
+            chart
                 .draw_series(std::iter::once(Polygon::new(pts, fill)))
                 .map_err(fail)?;
-            if j == 0 {
-                anno.label("estimates y_ij of x_j (range over i)")
-                    .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 26, y + 5)], GREY.filled()));
-            }
         }
         for j in 0..n {
             let line = [(0.0, r.x_star[j]), (t_end, r.x_star[j])];
-            let anno = chart
+            chart
                 .draw_series(DashedLineSeries::new(line, 5, 4, BLACK.stroke_width(1)))
                 .map_err(fail)?;
-            if j == 0 {
-                anno.label("x*_j (dashed), labelled on the right").legend(|(x, y)| {
-                    DashedPathElement::new(vec![(x, y), (x + 26, y)].into_iter(), 5, 4, BLACK)
-                });
-            }
         }
         for j in 0..n {
             let pts: Vec<(f64, f64)> = times
@@ -160,10 +160,8 @@ pub fn actions_svg(r: &SimReport, run: &RunOutput) -> Figure {
                 .zip(xs)
                 .map(|(t, x)| (*t, clip(x[j])))
                 .collect();
-            let label = (j == 0).then_some("actions x_j, colour = player j");
-            draw_curve(&mut chart, &pts, j, label)?;
+            draw_curve(&mut chart, &pts, j)?;
         }
-        legend_above(&mut chart, entries)?;
         // x*_j at the right of the plot in player j's colour, spread at least a line apart
         let mut labels: Vec<(i32, usize)> = (0..n)
             .filter(|j| (lo..=hi).contains(&r.x_star[*j]))
@@ -176,13 +174,12 @@ pub fn actions_svg(r: &SimReport, run: &RunOutput) -> Figure {
             for (y, j) in labels {
                 let y = y.max(last + TICK as i32 - 2);
                 last = y;
-                upper
-                    .draw_text(
-                        &format!("x*{}", subscript(j + 1)),
-                        &font(TICK).color(&colour(j)),
-                        (x_px, y - TICK as i32 / 2),
-                    )
-                    .map_err(fail)?;
+                root.draw_text(
+                    &format!("x*{}", subscript(j + 1)),
+                    &font(TICK).color(&colour(j)),
+                    (x_px, y - TICK as i32 / 2),
+                )
+                .map_err(fail)?;
             }
         }
         let mut chart = ChartBuilder::on(&lower)
@@ -211,10 +208,10 @@ pub fn actions_svg(r: &SimReport, run: &RunOutput) -> Figure {
                 .iter()
                 .map(|&(t, v)| (t, if v > 0.0 { err_axis.clamp(v) } else { f64::NAN }))
                 .collect();
-            draw_curve(&mut chart, &pts, j, None)?;
+            draw_curve(&mut chart, &pts, j)?;
         }
         if let Some(c) = &caption {
-            note(&root, &super::style::clip_text(c, 60))?;
+            note(&root, c)?;
         }
         root.present().map_err(fail)?;
     }

@@ -4,8 +4,8 @@
 //! distribution of each player's inter-event intervals. Players count from 1.
 
 use super::style::{
-    colour, fail, finite_range, font, note, tick_label, LogAxis, GREY, LABEL, NOTE, TICK, TITLE,
-    WIDTH,
+    colour, fail, finite_range, font, note, note_height, tick_label, LogAxis, GREY, LABEL, TICK,
+    TITLE, WIDTH,
 };
 use super::Figure;
 use crate::audit::SimReport;
@@ -64,16 +64,16 @@ where
     XR: AsRangedCoord<Value = f64>,
     XR::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let height = rows_height(n) + TITLE + LABEL + TICK + 40 + NOTE + 10;
+    let height = rows_height(n) + TITLE + LABEL + TICK + 40 + note_height(Some(caption));
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, height)).into_drawing_area();
         root.fill(&WHITE).map_err(fail)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, font(TITLE))
+        let area = root.titled(title, font(TITLE)).map_err(fail)?;
+        let mut chart = ChartBuilder::on(&area)
             .margin(8)
             .margin_right(16)
-            .margin_bottom(NOTE + 16)
+            .margin_bottom(note_height(Some(caption)) + 6)
             .x_label_area_size(LABEL + TICK + 14)
             .y_label_area_size(LABEL + TICK * 2 + 10)
             .build_cartesian_2d(x, 0.5..(n as f64 + 0.5))
@@ -103,10 +103,7 @@ where
         chart
             .draw_series(bars.iter().map(|&(a, b, i, h, alpha)| {
                 let y = i as f64 - 0.42;
-                Rectangle::new(
-                    [(a, y), (b, y + 0.84 * h)],
-                    colour(0).mix(alpha).filled(),
-                )
+                Rectangle::new([(a, y), (b, y + 0.84 * h)], colour(0).mix(alpha).filled())
             }))
             .map_err(fail)?;
         note(&root, caption)?;
@@ -159,14 +156,19 @@ pub fn broadcasts_svg(r: &SimReport, run: &RunOutput) -> Figure {
     } else {
         let w = t_end * 0.0015;
         for (k, ev) in run.events.iter().enumerate() {
-            bars.extend(ev.iter().map(|&t| (t - w / 2.0, t + w / 2.0, k + 1, 1.0, 1.0)));
+            bars.extend(
+                ev.iter()
+                    .map(|&t| (t - w / 2.0, t + w / 2.0, k + 1, 1.0, 1.0)),
+            );
         }
         caption = "one tick per broadcast after t = 0 (all broadcast at t = 0)".into();
     }
     let recorded_to = if run.events_complete {
         t_end
     } else {
-        finite_range(run.events.iter().flatten().copied()).1.max(0.0)
+        finite_range(run.events.iter().flatten().copied())
+            .1
+            .max(0.0)
     };
     let grey = (recorded_to < t_end).then_some((recorded_to, t_end));
     if grey.is_some() {

@@ -4,8 +4,8 @@
 //! of a one-axis sweep.
 
 use super::style::{
-    clip_text, colour, fail, finite_range, font, legend_above, legend_height, linear_range, note,
-    tick_label, LogAxis, GREY, LABEL, NOTE, TICK, TITLE, WIDTH,
+    clip_text, colour, fail, finite_range, font, legend_height, linear_range, note, tick_label,
+    titled_with_legend, LogAxis, Mark, GREY, LABEL, NOTE, TICK, TITLE, WIDTH,
 };
 use super::Figure;
 use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
@@ -70,7 +70,7 @@ impl HeatAxis {
     fn label_at(&self, v: f64, most: usize) -> String {
         let r = v.round();
         let step = self.labels.len().div_ceil(most.max(1)).max(1);
-        if (v - r).abs() > 1e-6 || r < 0.0 || (r as usize) % step != 0 {
+        if (v - r).abs() > 1e-6 || r < 0.0 || !(r as usize).is_multiple_of(step) {
             return String::new();
         }
         self.labels.get(r as usize).cloned().unwrap_or_default()
@@ -88,9 +88,19 @@ pub enum ColourScale {
 
 /// The colour of a value of a sequential scale over (lo, hi) (logs when `log`).
 fn viridis(v: f64, lo: f64, hi: f64, log: bool) -> RGBColor {
-    let g = |x: f64| if log { x.max(f64::MIN_POSITIVE).ln() } else { x };
+    let g = |x: f64| {
+        if log {
+            x.max(f64::MIN_POSITIVE).ln()
+        } else {
+            x
+        }
+    };
     let (a, b) = (g(lo), g(hi));
-    let u = if b > a { ((g(v) - a) / (b - a)).clamp(0.0, 1.0) } else { 0.5 };
+    let u = if b > a {
+        ((g(v) - a) / (b - a)).clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
     ViridisRGB::get_color(u)
 }
 
@@ -113,25 +123,35 @@ pub fn heat_map_svg(
         ColourScale::Categories(c) => Some(c),
         ColourScale::Sequential { .. } => None,
     };
-    let top = match categories {
-        Some(c) => legend_height(c.len()) + 10,
-        None => 10,
+    let entries: Vec<(String, Mark)> = categories
+        .into_iter()
+        .flatten()
+        .map(|(name, k)| (name.clone(), Mark::Fill(colour(*k).to_rgba())))
+        .collect();
+    let top = if entries.is_empty() {
+        0
+    } else {
+        legend_height(entries.len()) + 4
     };
     let missing = cells.iter().flatten().filter(|c| c.is_none()).count();
-    let bar = if categories.is_none() && lo.is_finite() { 112 } else { 0 };
-    let height = 380 + top + NOTE + 10;
+    let bar = if categories.is_none() && lo.is_finite() {
+        112
+    } else {
+        0
+    };
+    let height = 400 + top + NOTE + 10;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, height)).into_drawing_area();
         root.fill(&WHITE).map_err(fail)?;
-        let root = root.titled(title, font(TITLE)).map_err(fail)?;
-        let (main, side) = root.split_horizontally(WIDTH - bar);
+        let y_area = LABEL + TICK * 4 + 6;
+        let area = titled_with_legend(&root, title, &entries, y_area + 8)?;
+        let (main, side) = area.split_horizontally(WIDTH - bar);
         let mut chart = ChartBuilder::on(&main)
             .margin(8)
-            .margin_top(top)
             .margin_bottom(NOTE + 12)
             .x_label_area_size(LABEL + TICK + 14)
-            .y_label_area_size(LABEL + TICK * 4 + 6)
+            .y_label_area_size(y_area)
             .build_cartesian_2d(-0.5..(nx as f64 - 0.5), -0.5..(ny as f64 - 0.5))
             .map_err(fail)?;
         chart
@@ -149,11 +169,21 @@ pub fn heat_map_svg(
             .map_err(fail)?;
         let fill = |v: f64| match categories {
             Some(_) => colour(category_colour(scale, v)),
-            None => viridis(v, lo, hi, matches!(scale, ColourScale::Sequential { log: true, .. })),
+            None => viridis(
+                v,
+                lo,
+                hi,
+                matches!(scale, ColourScale::Sequential { log: true, .. }),
+            ),
         };
         for (r, row) in cells.iter().enumerate() {
             for (c, v) in row.iter().enumerate() {
-                let (x0, y0, x1, y1) = (c as f64 - 0.5, r as f64 - 0.5, c as f64 + 0.5, r as f64 + 0.5);
+                let (x0, y0, x1, y1) = (
+                    c as f64 - 0.5,
+                    r as f64 - 0.5,
+                    c as f64 + 0.5,
+                    r as f64 + 0.5,
+                );
                 match v {
                     Some(v) if v.is_finite() => {
                         chart
@@ -171,28 +201,18 @@ pub fn heat_map_svg(
                             )))
                             .map_err(fail)?;
                         chart
-                            .draw_series(LineSeries::new([(x0, y0), (x1, y1)], WHITE.stroke_width(1)))
+                            .draw_series(LineSeries::new(
+                                [(x0, y0), (x1, y1)],
+                                WHITE.stroke_width(1),
+                            ))
                             .map_err(fail)?;
                     }
                 }
             }
         }
-        if let Some(c) = categories {
-            for (name, k) in c {
-                let k = *k;
-                chart
-                    .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
-                    .map_err(fail)?
-                    .label(name.as_str())
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 6), (x + 26, y + 6)], colour(k).filled())
-                    });
-            }
-            legend_above(&mut chart, c.len())?;
-        }
         if bar > 0 {
             if let ColourScale::Sequential { label, log } = scale {
-                colour_bar(&side, label, lo, hi, *log, top)?;
+                colour_bar(&side, label, lo, hi, *log)?;
             }
         }
         let mut caption = String::new();
@@ -225,8 +245,8 @@ fn colour_bar(
     lo: f64,
     hi: f64,
     log: bool,
-    top: u32,
 ) -> Result<(), String> {
+    let top = 8;
     let steps = 64;
     let builder = |a| bar_builder(a, top);
     let name = clip_text(label, 26);
@@ -253,7 +273,11 @@ fn colour_bar(
             }))
             .map_err(fail)?;
     } else {
-        let (a, b) = if hi > lo { (lo, hi) } else { linear_range([lo].into_iter()) };
+        let (a, b) = if hi > lo {
+            (lo, hi)
+        } else {
+            linear_range([lo].into_iter())
+        };
         let mut chart = builder(area)
             .build_cartesian_2d(0.0..1.0, a..b)
             .map_err(fail)?;
@@ -312,16 +336,38 @@ pub fn sweep_line_svg(
         .values
         .iter()
         .zip(values)
-        .map(|(x, v)| (*x, v.filter(|v| v.is_finite() && (!log || *v > 0.0)).unwrap_or(f64::NAN)))
+        .map(|(x, v)| {
+            (
+                *x,
+                v.filter(|v| v.is_finite() && (!log || *v > 0.0))
+                    .unwrap_or(f64::NAN),
+            )
+        })
         .collect();
     let missing = points.iter().filter(|p| p.1.is_nan()).count();
     let caption = (missing > 0).then(|| format!("{missing} points without a value (gaps)"));
     let ys = || points.iter().map(|p| p.1);
-    let numeric = x.values.iter().zip(&x.labels).all(|(v, l)| tick_label(*v) == *l);
+    let numeric = x
+        .values
+        .iter()
+        .zip(&x.labels)
+        .all(|(v, l)| tick_label(*v) == *l);
     let (xa, xb) = finite_range(x.values.iter().copied());
     let x_log = x.log && xa > 0.0;
-    let lin_x = |a: f64, b: f64| if b > a { (a - 0.04 * (b - a), b + 0.04 * (b - a)) } else { (a - 1.0, a + 1.0) };
-    let x_fmt = |v: &f64| if numeric { tick_label(*v) } else { x.label_at(*v, 6) };
+    let lin_x = |a: f64, b: f64| {
+        if b > a {
+            (a - 0.04 * (b - a), b + 0.04 * (b - a))
+        } else {
+            (a - 1.0, a + 1.0)
+        }
+    };
+    let x_fmt = |v: &f64| {
+        if numeric {
+            tick_label(*v)
+        } else {
+            x.label_at(*v, 6)
+        }
+    };
     let xlog_axis = LogAxis::fit([xa, xb].into_iter());
     let xlog_fmt = move |v: &f64| xlog_axis.label(*v);
     let xlin = lin_x(xa, xb);
@@ -335,25 +381,65 @@ pub fn sweep_line_svg(
     match (x_log, log) {
         (false, false) => {
             let (a, b) = linear_range(ys());
-            line(title, &name, y_label, xlin.0..xlin.1, x_ticks, a..b, (8, &|v: &f64| tick_label(*v)), &points, c)
+            line(
+                title,
+                &name,
+                y_label,
+                xlin.0..xlin.1,
+                x_ticks,
+                a..b,
+                (8, &|v: &f64| tick_label(*v)),
+                &points,
+                c,
+            )
         }
         (false, true) => {
             let ya = LogAxis::fit(ys());
             let f = move |v: &f64| ya.label(*v);
             let p = clamp_y(&points, ya);
-            line(title, &name, y_label, xlin.0..xlin.1, x_ticks, (ya.lo..ya.hi).log_scale(), (ya.key_points(), &f), &p, c)
+            line(
+                title,
+                &name,
+                y_label,
+                xlin.0..xlin.1,
+                x_ticks,
+                (ya.lo..ya.hi).log_scale(),
+                (ya.key_points(), &f),
+                &p,
+                c,
+            )
         }
         (true, false) => {
             let (a, b) = linear_range(ys());
             let xr = (xlog_axis.lo..xlog_axis.hi).log_scale();
-            line(title, &name, y_label, xr, x_ticks, a..b, (8, &|v: &f64| tick_label(*v)), &points, c)
+            line(
+                title,
+                &name,
+                y_label,
+                xr,
+                x_ticks,
+                a..b,
+                (8, &|v: &f64| tick_label(*v)),
+                &points,
+                c,
+            )
         }
         (true, true) => {
             let ya = LogAxis::fit(ys());
             let f = move |v: &f64| ya.label(*v);
             let p = clamp_y(&points, ya);
             let xr = (xlog_axis.lo..xlog_axis.hi).log_scale();
-            line(title, &name, y_label, xr, x_ticks, (ya.lo..ya.hi).log_scale(), (ya.key_points(), &f), &p, c)
+            line(
+                title,
+                &name,
+                y_label,
+                xr,
+                x_ticks,
+                (ya.lo..ya.hi).log_scale(),
+                (ya.key_points(), &f),
+                &p,
+                c,
+            )
         }
     }
 }
@@ -415,7 +501,10 @@ where
             .map_err(fail)?;
         for piece in points.split(|p| !p.1.is_finite()) {
             chart
-                .draw_series(LineSeries::new(piece.iter().copied(), colour(0).stroke_width(2)))
+                .draw_series(LineSeries::new(
+                    piece.iter().copied(),
+                    colour(0).stroke_width(2),
+                ))
                 .map_err(fail)?;
         }
         chart

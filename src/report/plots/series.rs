@@ -4,8 +4,8 @@
 //! envelope V(0)e^{−k_v t} (eq. (exp_conv)).
 
 use super::style::{
-    draw_curve, fail, finite_range, font, legend_above, legend_height, linear_range, note,
-    tick_label, LogAxis, HEIGHT, LABEL, NOTE, TICK, TITLE, WIDTH,
+    draw_curve, fail, finite_range, font, legend_height, linear_range, note, note_height,
+    tick_label, titled_with_legend, LogAxis, Mark, HEIGHT, LABEL, TICK, WIDTH,
 };
 use super::Figure;
 use crate::audit::SimReport;
@@ -54,7 +54,16 @@ pub fn time_figure(
     caption: Option<&str>,
 ) -> Figure {
     match y {
-        YAxis::Linear(lo, hi) => draw(title, y_desc, t_end, lo..hi, 8, &|v: &f64| tick_label(*v), curves, caption),
+        YAxis::Linear(lo, hi) => draw(
+            title,
+            y_desc,
+            t_end,
+            lo..hi,
+            8,
+            &|v: &f64| tick_label(*v),
+            curves,
+            caption,
+        ),
         YAxis::Log(a) => {
             let clamp: Vec<Curve> = curves
                 .iter()
@@ -97,25 +106,33 @@ where
     YR: AsRangedCoord<Value = f64>,
     YR::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let legend = curves.len() > 1;
-    let top = if legend {
-        legend_height(curves.len()) + 10
+    let entries: Vec<(String, Mark)> = if curves.len() > 1 {
+        curves
+            .iter()
+            .enumerate()
+            .map(|(k, c)| (c.label.clone(), Mark::Curve(k)))
+            .collect()
     } else {
-        6
+        Vec::new()
     };
-    let bottom = if caption.is_some() { NOTE + 10 } else { 0 };
+    let top = if entries.is_empty() {
+        0
+    } else {
+        legend_height(entries.len()) + 4
+    };
+    let bottom = note_height(caption);
     let height = HEIGHT + top + bottom;
+    let y_area = LABEL + TICK * 3 + 12;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, height)).into_drawing_area();
         root.fill(&WHITE).map_err(fail)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, font(TITLE))
+        let area = titled_with_legend(&root, title, &entries, y_area + 8)?;
+        let mut chart = ChartBuilder::on(&area)
             .margin(8)
-            .margin_top(top)
             .margin_bottom(8 + bottom)
             .x_label_area_size(LABEL + TICK + 14)
-            .y_label_area_size(LABEL + TICK * 3 + 12)
+            .y_label_area_size(y_area)
             .build_cartesian_2d(0.0..t_end, y)
             .map_err(fail)?;
         chart
@@ -133,10 +150,7 @@ where
             .draw()
             .map_err(fail)?;
         for (k, c) in curves.iter().enumerate() {
-            draw_curve(&mut chart, &c.points, k, legend.then_some(c.label.as_str()))?;
-        }
-        if legend {
-            legend_above(&mut chart, curves.len())?;
+            draw_curve(&mut chart, &c.points, k)?;
         }
         if let Some(c) = caption {
             note(&root, c)?;
@@ -264,6 +278,6 @@ pub fn lyapunov_svg(r: &SimReport, run: &RunOutput) -> Figure {
         t_end,
         YAxis::Log(axis),
         &curves,
-        Some(&super::style::clip_text(&caption, 58)),
+        Some(&caption),
     )
 }

@@ -4,6 +4,7 @@
 //! the ranges of log axes. Axes, ticks, legends and scales are plotters' own.
 
 use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
@@ -44,7 +45,13 @@ pub fn colour(k: usize) -> RGBColor {
 /// (dash, gap) in pixels of series `k`: solid for the first, then ever shorter dashes, so
 /// that curves on top of each other stay distinguishable; `None` is solid.
 pub fn dashes(k: usize) -> Option<(u32, u32)> {
-    [None, Some((9, 4)), Some((3, 3)), Some((14, 4)), Some((6, 6))][k % 5]
+    [
+        None,
+        Some((9, 4)),
+        Some((3, 3)),
+        Some((14, 4)),
+        Some((6, 6)),
+    ][k % 5]
 }
 
 /// The stroke of series `k`.
@@ -52,9 +59,10 @@ pub fn stroke(k: usize) -> ShapeStyle {
     colour(k).stroke_width(2)
 }
 
-/// A font of the figures, `px` pixels high.
+/// A font of the figures, `px` pixels high in the SVG (plotters writes font-size = its size
+/// / 1.24, hence the factor).
 pub fn font(px: u32) -> TextStyle<'static> {
-    (FONT, px).into_font().into()
+    (FONT, px as f64 * 1.24).into_font().into()
 }
 
 /// A plotters error (or any other) as the one-line message of a failed figure.
@@ -72,7 +80,7 @@ pub fn tick_label(x: f64) -> String {
         return format!("{x}");
     }
     let a = x.abs();
-    if (1e-3..1e5).contains(&a) {
+    if (1e-3..1e6).contains(&a) {
         let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
         let s = format!("{x:.decimals$}");
         if s.contains('.') {
@@ -135,9 +143,10 @@ impl LogAxis {
         if b <= a {
             b = a + 1.0;
         }
+        // a hair beyond the decades, so that plotters' first key point is the lower end
         LogAxis {
-            lo: 10f64.powf(a),
-            hi: 10f64.powf(b),
+            lo: 10f64.powf(a) * (1.0 - 1e-9),
+            hi: 10f64.powf(b) * (1.0 + 1e-9),
         }
     }
 
@@ -186,54 +195,90 @@ impl LogAxis {
     }
 }
 
-/// The height of the legend of `entries` lines (plotters' series labels in [`TICK`] size).
-pub fn legend_height(entries: usize) -> u32 {
-    entries as u32 * (TICK + 4) + 12
+/// What a legend entry shows.
+#[derive(Debug, Clone, Copy)]
+pub enum Mark {
+    /// Series `k`'s line (colour and dashes).
+    Curve(usize),
+    /// A thin black dashed line (x*).
+    Dashed,
+    /// A filled box.
+    Fill(RGBAColor),
 }
 
-/// Draws the series labels above the plotting area, in the margin reserved for them (a
-/// chart built with `margin_top(legend_height(entries) + 6)`), so they never cover data.
-pub fn legend_above<'a, 'b: 'a, X, Y>(
-    chart: &mut ChartContext<'a, SVGBackend<'b>, Cartesian2d<X, Y>>,
-    entries: usize,
-) -> Result<(), String>
-where
-    X: plotters::coord::ranged1d::Ranged,
-    Y: plotters::coord::ranged1d::Ranged,
-{
+/// The height of a legend of `entries` lines (plotters' series labels in [`TICK`] size).
+pub fn legend_height(entries: usize) -> u32 {
+    (entries as f64 * TICK as f64 * 1.24 * 1.25).ceil() as u32 + 14
+}
+
+/// The area for a chart below a title and, when `entries` is not empty, a legend strip of
+/// plotters' series labels: the legend sits outside the data, never on them. `left` indents
+/// the legend to the plot's left edge.
+pub fn titled_with_legend<'b>(
+    root: &DrawingArea<SVGBackend<'b>, Shift>,
+    title: &str,
+    entries: &[(String, Mark)],
+    left: u32,
+) -> Result<DrawingArea<SVGBackend<'b>, Shift>, String> {
+    let area = root.titled(title, font(TITLE)).map_err(fail)?;
+    if entries.is_empty() {
+        return Ok(area);
+    }
+    let (strip, rest) = area.split_vertically(legend_height(entries.len()) + 4);
+    let mut chart = ChartBuilder::on(&strip)
+        .margin_left(left)
+        .margin_top(2)
+        .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+        .map_err(fail)?;
+    for (label, mark) in entries {
+        let mark = *mark;
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+            .map_err(fail)?
+            .label(label.as_str())
+            .legend(move |(x, y)| {
+                let line = vec![(x, y), (x + 26, y)];
+                match mark {
+                    Mark::Curve(k) => match dashes(k) {
+                        None => PathElement::new(line, stroke(k)).into_dyn(),
+                        Some((d, g)) => DashedPathElement::new(line, d, g, stroke(k)).into_dyn(),
+                    },
+                    Mark::Dashed => DashedPathElement::new(line, 5, 4, BLACK).into_dyn(),
+                    Mark::Fill(c) => {
+                        Rectangle::new([(x, y - 6), (x + 26, y + 6)], c.filled()).into_dyn()
+                    }
+                }
+            });
+    }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::Coordinate(
-            0,
-            -(legend_height(entries) as i32) - 4,
-        ))
+        .position(SeriesLabelPosition::UpperLeft)
         .label_font(font(TICK))
         .margin(4)
         .legend_area_size(30)
         .border_style(GREY)
         .background_style(WHITE)
         .draw()
-        .map_err(fail)
+        .map_err(fail)?;
+    Ok(rest)
 }
 
 /// A polyline in series `k`'s colour and dashes, in chart coordinates; points with a
 /// non-finite y split it.
-pub fn draw_curve<'a, 'b: 'a, Y>(
-    chart: &mut ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, Y>>,
+pub fn draw_curve<Y>(
+    chart: &mut ChartContext<'_, SVGBackend<'_>, Cartesian2d<RangedCoordf64, Y>>,
     points: &[(f64, f64)],
     k: usize,
-    label: Option<&str>,
 ) -> Result<(), String>
 where
     Y: plotters::coord::ranged1d::Ranged<ValueType = f64>,
 {
     let style = stroke(k);
-    let mut first = true;
     for piece in points.split(|p| !p.1.is_finite()) {
         if piece.is_empty() {
             continue;
         }
-        let anno = match dashes(k) {
+        match dashes(k) {
             None => chart
                 .draw_series(LineSeries::new(piece.iter().copied(), style))
                 .map_err(fail)?,
@@ -241,29 +286,48 @@ where
                 .draw_series(DashedLineSeries::new(piece.iter().copied(), d, g, style))
                 .map_err(fail)?,
         };
-        if first {
-            if let Some(l) = label {
-                anno.label(l).legend(move |(x, y)| {
-                    let line = vec![(x, y), (x + 26, y)];
-                    match dashes(k) {
-                        None => PathElement::new(line, stroke(k)).into_dyn(),
-                        Some((d, g)) => {
-                            DashedPathElement::new(line.into_iter(), d, g, stroke(k)).into_dyn()
-                        }
-                    }
-                });
-            }
-            first = false;
-        }
     }
     Ok(())
 }
 
-/// A caption line at the bottom left of the canvas.
-pub fn note(root: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>, text: &str) -> Result<(), String> {
+/// A caption's lines: words wrapped at [`NOTE_CHARS`] characters, at most three lines.
+pub fn note_lines(text: &str) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in text.split_whitespace() {
+        match lines.last_mut() {
+            Some(l) if l.chars().count() + 1 + word.chars().count() <= NOTE_CHARS => {
+                l.push(' ');
+                l.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    if lines.len() > 3 {
+        lines.truncate(3);
+        lines[2] = clip_text(&format!("{} …", lines[2]), NOTE_CHARS);
+    }
+    lines
+}
+
+/// Characters of a caption line across the canvas.
+pub const NOTE_CHARS: usize = 60;
+
+/// The height a caption takes at the bottom of the canvas (0 without one).
+pub fn note_height(text: Option<&str>) -> u32 {
+    text.map_or(0, |t| note_lines(t).len() as u32 * (NOTE + 4) + 8)
+}
+
+/// A caption at the bottom left of the canvas, wrapped (see [`note_height`]).
+pub fn note(root: &DrawingArea<SVGBackend<'_>, Shift>, text: &str) -> Result<(), String> {
     let (_, h) = root.dim_in_pixel();
-    root.draw_text(text, &font(NOTE).color(&BLACK), (8, h as i32 - NOTE as i32 - 4))
-        .map_err(fail)
+    let lines = note_lines(text);
+    let n = lines.len() as i32;
+    for (k, line) in lines.iter().enumerate() {
+        let y = h as i32 - (n - k as i32) * (NOTE as i32 + 4) - 4;
+        root.draw_text(line, &font(NOTE).color(&BLACK), (8, y))
+            .map_err(fail)?;
+    }
+    Ok(())
 }
 
 /// `s` cut to `n` characters (with an ellipsis).

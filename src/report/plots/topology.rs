@@ -23,7 +23,10 @@ pub fn topology_svg(g: &Digraph) -> Figure {
         root.fill(&WHITE).map_err(fail)?;
         let root = root
             .titled(
-                &format!("Communication digraph ({n} players, {} links)", g.edge_count()),
+                &format!(
+                    "Communication digraph ({n} players, {} links)",
+                    g.edge_count()
+                ),
                 font(TITLE),
             )
             .map_err(fail)?;
@@ -50,7 +53,11 @@ pub fn topology_svg(g: &Digraph) -> Figure {
                 let len = (dx * dx + dyy * dyy).sqrt().max(1e-9);
                 let (ux, uy) = (dx / len, dyy / len);
                 // a pair of opposite links is drawn as two parallel arrows
-                let off = if g.weight(j, i) > 0.0 { 0.3 * node } else { 0.0 };
+                let off = if g.weight(j, i) > 0.0 {
+                    0.3 * node
+                } else {
+                    0.0
+                };
                 let (ox, oy) = (-uy * off, ux * off);
                 let start = (a.0 + ux * node + ox, a.1 + uy * node + oy);
                 let end = (b.0 - ux * (node + 1.0) + ox, b.1 - uy * (node + 1.0) + oy);
