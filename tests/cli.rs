@@ -798,7 +798,7 @@ fn out_writes_a_manifest_and_lists_its_files() {
     let dir = tempfile::tempdir().unwrap();
     let (code, out, err) = simulate_out(dir.path(), &[]);
     assert!(code == 0 || code == 1, "{err}");
-    assert!(out.contains("wrote 7 files to"), "{out}");
+    assert!(out.contains("wrote 10 files to"), "{out}");
     let manifest: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("nse-check-manifest.json")).unwrap(),
     )
