@@ -120,15 +120,16 @@ pub fn broadcasts_svg(r: &SimReport, run: &RunOutput) -> Figure {
     let mut bars = Vec::new();
     let mut caption;
     if dense {
-        let bins = (MAX_CELLS / n).clamp(20, 200);
+        let bins = (MAX_CELLS / n).clamp(20, 100);
         let width = t_end / bins as f64;
         let checks = (width / r.grid.check_period).max(1.0);
-        // shares of the checks rounded to 10 %, equal neighbours merged into one rectangle
+        // shares of the checks in fifths, rounded up (so that a law broadcasting every few
+        // checks is one even shade, not stripes), equal neighbours merged into one rectangle
         let shade = |c: usize| {
             if c == 0 {
                 0.0
             } else {
-                ((c as f64 / checks).min(1.0) * 10.0).round().max(1.0) / 10.0
+                ((c as f64 / checks).min(1.0) * 5.0 - 1e-9).ceil().max(1.0) / 5.0
             }
         };
         for (k, ev) in run.events.iter().enumerate() {
@@ -150,7 +151,7 @@ pub fn broadcasts_svg(r: &SimReport, run: &RunOutput) -> Figure {
             }
         }
         caption = format!(
-            "shade: share of checks with a broadcast per {} (pale 0.1, full 1)",
+            "shade: share of the checks with a broadcast, per bin of {} time units, in fifths (darkest: every check)",
             tick_label(width)
         );
     } else {

@@ -4,8 +4,8 @@
 //! of a one-axis sweep.
 
 use super::style::{
-    clip_text, colour, fail, finite_range, font, legend_height, linear_range, note, tick_label,
-    titled_with_legend, LogAxis, Mark, GREY, LABEL, NOTE, TICK, TITLE, WIDTH,
+    clip_text, colour, fail, finite_range, font, legend_height, linear_range, note, significant,
+    tick_label, titled_with_legend, LogAxis, Mark, GREY, LABEL, NOTE, TICK, TITLE, WIDTH,
 };
 use super::Figure;
 use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
@@ -42,7 +42,7 @@ impl HeatAxis {
                     && !even(v.windows(2).map(|w| w[1] - w[0]).collect());
                 HeatAxis {
                     label: key.to_string(),
-                    labels: v.iter().map(|x| tick_label(*x)).collect(),
+                    labels: v.iter().map(|x| significant(*x, 3)).collect(),
                     values: v,
                     log,
                 }
@@ -115,8 +115,17 @@ pub fn heat_map_svg(
 ) -> Figure {
     let (nx, ny) = (x.values.len().max(1), y.values.len().max(1));
     let values = || cells.iter().flatten().flatten().copied();
+    // the colour range: the values' (whole decades on a log scale), as the colour bar shows
     let (lo, hi) = match scale {
-        ColourScale::Sequential { log: true, .. } => finite_range(values().filter(|v| *v > 0.0)),
+        ColourScale::Sequential { log: true, .. } => {
+            let (a, b) = finite_range(values().filter(|v| *v > 0.0));
+            if a.is_finite() {
+                let axis = LogAxis::fit([a, b].into_iter());
+                (axis.lo, axis.hi)
+            } else {
+                (a, b)
+            }
+        }
         _ => finite_range(values()),
     };
     let categories = match scale {
@@ -147,6 +156,15 @@ pub fn heat_map_svg(
         let y_area = LABEL + TICK * 4 + 6;
         let area = titled_with_legend(&root, title, &entries, y_area + 8)?;
         let (main, side) = area.split_horizontally(WIDTH - bar);
+        // as many x labels as fit side by side (about 9 px a character)
+        let widest = x
+            .labels
+            .iter()
+            .map(|l| l.chars().count())
+            .max()
+            .unwrap_or(1) as u32;
+        let plot_w = (WIDTH - bar).saturating_sub(y_area + 16);
+        let x_most = (plot_w / (widest * 9 + 14)).max(2) as usize;
         let mut chart = ChartBuilder::on(&main)
             .margin(8)
             .margin_bottom(NOTE + 12)
@@ -161,7 +179,7 @@ pub fn heat_map_svg(
             .y_desc(y.name())
             .x_labels(nx + 1)
             .y_labels(ny + 1)
-            .x_label_formatter(&|v| x.label_at(*v, 6))
+            .x_label_formatter(&|v| x.label_at(*v, x_most))
             .y_label_formatter(&|v| y.label_at(*v, 12))
             .label_style(font(TICK))
             .axis_desc_style(font(LABEL))
@@ -211,8 +229,8 @@ pub fn heat_map_svg(
             }
         }
         if bar > 0 {
-            if let ColourScale::Sequential { label, log } = scale {
-                colour_bar(&side, label, lo, hi, *log)?;
+            if let ColourScale::Sequential { log, .. } = scale {
+                colour_bar(&side, lo, hi, *log)?;
             }
         }
         let mut caption = String::new();
@@ -238,10 +256,10 @@ fn category_colour(scale: &ColourScale, v: f64) -> usize {
     }
 }
 
-/// The colour bar of a sequential scale: 64 steps over (lo, hi), its axis labelled.
+/// The colour bar of a sequential scale: 64 steps over (lo, hi), its axis labelled (the
+/// quantity is the figure's title).
 fn colour_bar(
     area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
-    label: &str,
     lo: f64,
     hi: f64,
     log: bool,
@@ -249,9 +267,9 @@ fn colour_bar(
     let top = 8;
     let steps = 64;
     let builder = |a| bar_builder(a, top);
-    let name = clip_text(label, 26);
     if log && lo > 0.0 {
-        let axis = LogAxis::fit([lo, hi].into_iter());
+        // (lo, hi) are whole decades already (see heat_map_svg)
+        let axis = LogAxis { lo, hi };
         let (a, b) = (axis.lo.ln(), axis.hi.ln());
         let mut chart = builder(area)
             .build_cartesian_2d(0.0..1.0, (axis.lo..axis.hi).log_scale())
@@ -298,13 +316,6 @@ fn colour_bar(
             }))
             .map_err(fail)?;
     }
-    let (w, h) = area.dim_in_pixel();
-    area.draw_text(
-        &name,
-        &font(NOTE).transform(FontTransform::Rotate270),
-        (w as i32 - 4, (h as i32 + top as i32) / 2 + 60),
-    )
-    .map_err(fail)?;
     Ok(())
 }
 

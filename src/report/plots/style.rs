@@ -73,6 +73,11 @@ pub fn fail(e: impl std::fmt::Display) -> String {
 /// A tick label: integers plain, ordinary magnitudes with up to 4 significant digits, others
 /// as `2e-5`.
 pub fn tick_label(x: f64) -> String {
+    significant(x, 4)
+}
+
+/// `x` with up to `digits` significant digits (see [`tick_label`]).
+pub fn significant(x: f64, digits: i32) -> String {
     if x == 0.0 {
         return "0".into();
     }
@@ -80,8 +85,8 @@ pub fn tick_label(x: f64) -> String {
         return format!("{x}");
     }
     let a = x.abs();
-    if (1e-3..1e6).contains(&a) {
-        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+    if (1e-3..1e5).contains(&a) {
+        let decimals = (digits - 1 - a.log10().floor() as i32).max(0) as usize;
         let s = format!("{x:.decimals$}");
         if s.contains('.') {
             s.trim_end_matches('0').trim_end_matches('.').to_string()
@@ -89,7 +94,7 @@ pub fn tick_label(x: f64) -> String {
             s
         }
     } else {
-        let s = format!("{x:.2e}");
+        let s = format!("{x:.*e}", (digits - 2).max(0) as usize);
         // 2.00e-5 → 2e-5, 2.50e-5 → 2.5e-5
         match s.split_once('e') {
             Some((m, e)) if m.contains('.') => {
@@ -167,21 +172,26 @@ impl LogAxis {
     }
 
     /// The label of a key point: all of 1..9 × 10^k within one decade, 1, 2, 5 × 10^k within
-    /// three, else the powers of ten (the other key points are unlabelled ticks).
+    /// three, else the powers of ten, at most seven of them (the other key points are
+    /// unlabelled ticks); 10⁴ and up, and below 10⁻³, as `1e4`.
     pub fn label(&self, v: f64) -> String {
         if v <= 0.0 || !v.is_finite() {
             return String::new();
         }
-        let mantissa = (v / 10f64.powf(v.log10().floor() + 1e-9)).round() as i64;
-        let keep = match self.decades() {
+        let exponent = (v.log10() + 1e-9).floor();
+        let mantissa = (v / 10f64.powf(exponent)).round() as i64;
+        let d = self.decades();
+        let keep = match d {
             1 => true,
-            2 | 3 => matches!(mantissa, 1 | 2 | 5 | 10),
-            _ => matches!(mantissa, 1 | 10),
+            2 | 3 => matches!(mantissa, 1 | 2 | 5),
+            _ => mantissa == 1 && (exponent as i64).rem_euclid(d.div_ceil(7) as i64) == 0,
         };
-        if keep {
+        if !keep {
+            String::new()
+        } else if (1e-3..1e4).contains(&v) {
             tick_label(v)
         } else {
-            String::new()
+            format!("{mantissa}e{}", exponent as i64)
         }
     }
 
