@@ -5,7 +5,7 @@
 
 use super::style::{
     draw_curve, fail, finite_range, font, legend_height, linear_range, note, note_height,
-    tick_label, titled_with_legend, LogAxis, Mark, HEIGHT, LABEL, TICK, WIDTH,
+    significant, tick_label, titled_with_legend, LogAxis, Mark, HEIGHT, LABEL, TICK, WIDTH,
 };
 use super::Figure;
 use crate::audit::SimReport;
@@ -248,13 +248,13 @@ pub fn lyapunov_svg(r: &SimReport, run: &RunOutput) -> Figure {
     };
     if let Some(k) = r.envelope.k_v {
         curves.push(Curve {
-            label: format!("V(0)e^(−k_v t), sampled Thm 1, k_v = {}", tick_label(k)),
+            label: format!("V(0)e^(−k_v t), sampled, k_v = {}", significant(k, 3)),
             points: envelope(k),
         });
     }
     if let Some(k) = r.envelope.corrected_k_v {
         curves.push(Curve {
-            label: format!("corrected Thm 1 (continuous), k_v = {}", tick_label(k)),
+            label: format!("corrected (continuous), k_v = {}", significant(k, 3)),
             points: envelope(k),
         });
     }
