@@ -40,7 +40,6 @@ pub fn topology_svg(g: &Digraph) -> Figure {
             let a = -FRAC_PI_2 + 2.0 * PI * i as f64 / n as f64;
             (cx + radius * a.cos(), cy + radius * a.sin())
         };
-        let shift = |p: (i32, i32)| p;
         let mut drawn = 0usize;
         'all: for i in 0..n.min(g.players()) {
             for j in g.in_neighbours(i) {
@@ -63,16 +62,16 @@ pub fn topology_svg(g: &Digraph) -> Figure {
                 let end = (b.0 - ux * (node + 1.0) + ox, b.1 - uy * (node + 1.0) + oy);
                 let back = (end.0 - ux * head, end.1 - uy * head);
                 root.draw(&PathElement::new(
-                    vec![shift(px(start)), shift(px(back))],
+                    vec![px(start), px(back)],
                     link.stroke_width(width),
                 ))
                 .map_err(fail)?;
                 let wing = head * 0.45;
                 root.draw(&Polygon::new(
                     vec![
-                        shift(px(end)),
-                        shift(px((back.0 - uy * wing, back.1 + ux * wing))),
-                        shift(px((back.0 + uy * wing, back.1 - ux * wing))),
+                        px(end),
+                        px((back.0 - uy * wing, back.1 + ux * wing)),
+                        px((back.0 + uy * wing, back.1 - ux * wing)),
                     ],
                     link.filled(),
                 ))
@@ -80,7 +79,7 @@ pub fn topology_svg(g: &Digraph) -> Figure {
             }
         }
         for i in 0..n {
-            let c = shift(px(at(i)));
+            let c = px(at(i));
             root.draw(&Circle::new(c, node as i32, WHITE.filled()))
                 .map_err(fail)?;
             root.draw(&Circle::new(c, node as i32, colour(0).stroke_width(2)))
