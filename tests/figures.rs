@@ -60,6 +60,19 @@ fn check_file(path: &Path) {
             let pixmap = resvg::tiny_skia::Pixmap::decode_png(&bytes).unwrap();
             assert!(pixmap.width() >= 900, "{}", path.display());
             assert!(pixmap.height() >= 300, "{}", path.display());
+            // the title (the top 50 px) is drawn: text rendered with the shipped font
+            let w = pixmap.width() as usize;
+            let dark = pixmap.pixels()[..50 * w]
+                .iter()
+                .filter(|p| {
+                    p.alpha() > 0 && (p.red() as u32 + p.green() as u32 + p.blue() as u32) < 200
+                })
+                .count();
+            assert!(
+                dark > 200,
+                "{}: no title text ({dark} dark pixels)",
+                path.display()
+            );
         }
         Some("pdf") => assert!(bytes.starts_with(b"%PDF"), "{}", path.display()),
         other => panic!("unexpected file {other:?}"),
@@ -190,4 +203,36 @@ fn sweep_out_writes_heat_maps() {
     }
     let svg = std::fs::read_to_string(dir.path().join("sweep_communication_rate.svg")).unwrap();
     assert!(svg.contains("algorithm.sigma (log spacing)"), "{svg:.0}");
+    // one axis: a line plot per column
+    let one = tempfile::tempdir().unwrap();
+    let out = nse()
+        .args(["sweep", EX, "--grid", "algorithm.beta=1,5", "--runs", "1"])
+        .args(["--set", "simulation.horizon=5", "--out"])
+        .arg(one.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    check_file(&one.path().join("sweep_final_error.svg"));
+}
+
+#[test]
+fn log_axes_label_more_than_the_powers_of_ten_within_a_few_decades() {
+    use nse_check::report::plots::style::LogAxis;
+    let labelled = |a: LogAxis| {
+        (0..=400)
+            .map(|k| a.lo * (a.hi / a.lo).powf(k as f64 / 400.0))
+            .flat_map(|v| [1.0, 2.0, 5.0].map(|m| m * 10f64.powf(v.log10().floor())))
+            .filter(|v| *v >= a.lo && *v <= a.hi)
+            .map(|v| a.label(v))
+            .filter(|l| !l.is_empty())
+            .collect::<std::collections::BTreeSet<_>>()
+    };
+    // 0.3 to 2: within one decade every 1..9 step is labelled, the ends included
+    let a = LogAxis::fit([0.3, 2.0].into_iter());
+    assert!(a.lo <= 0.1 && a.hi >= 10.0, "{a:?}");
+    assert!(labelled(a).len() >= 3, "{:?}", labelled(a));
+    // 10⁻¹² to 10: at most seven powers labelled
+    let b = LogAxis::fit([1e-12, 10.0].into_iter());
+    let l = labelled(b);
+    assert!((3..=7).contains(&l.len()), "{l:?}");
 }
