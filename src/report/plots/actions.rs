@@ -143,7 +143,8 @@ pub fn actions_svg(r: &SimReport, run: &RunOutput) -> Figure {
                     .rev()
                     .map(band(f64::max, f64::NEG_INFINITY)),
             );
-            let fill = colour(j).mix(0.14).filled();
+            // pale enough that the bands of many players do not stack into a blot
+            let fill = colour(j).mix((0.6 / n as f64).min(0.14)).filled();
             chart
                 .draw_series(std::iter::once(Polygon::new(pts, fill)))
                 .map_err(fail)?;

@@ -171,7 +171,7 @@ impl LogAxis {
         }
     }
 
-    /// The label of a key point: all of 1..9 × 10^k within one decade, 1, 2, 5 × 10^k within
+    /// The label of a key point: 1, 2, 3, 5 × 10^k within one decade, 1, 2, 5 × 10^k within
     /// three, else the powers of ten, at most seven of them (the other key points are
     /// unlabelled ticks); 10⁴ and up, and below 10⁻³, as `1e4`.
     pub fn label(&self, v: f64) -> String {
@@ -182,7 +182,7 @@ impl LogAxis {
         let mantissa = (v / 10f64.powf(exponent)).round() as i64;
         let d = self.decades();
         let keep = match d {
-            1 => true,
+            1 => matches!(mantissa, 1 | 2 | 3 | 5),
             2 | 3 => matches!(mantissa, 1 | 2 | 5),
             _ => mantissa == 1 && (exponent as i64).rem_euclid(d.div_ceil(7) as i64) == 0,
         };
