@@ -8,7 +8,6 @@
 use crate::audit::certify::CertifyOptions;
 use crate::audit::explore::robust::RobustOptions;
 use crate::audit::explore::sweep::SweepOptions;
-use crate::audit::explore::AssessOptions;
 use crate::audit::simulate::{CompareOptions, SimulateOptions};
 use crate::audit::{BoundsOptions, NeOptions};
 use crate::certify::{lmi::WStructure, CertifyMode};
@@ -25,7 +24,12 @@ use clap::builder::PossibleValue;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
+mod explore;
+mod out;
 mod tune;
+pub use explore::ExploreArgs;
+use explore::{parse_axis, parse_family, parse_shard};
+pub use out::OutArgs;
 pub use tune::{TuneArgs, TuneRequest};
 
 /// The largest `--steps` of `certify`: the rate search stops at (upper bound)/2^40, far below
@@ -221,45 +225,6 @@ pub enum Command {
     },
 }
 
-/// The flags of `robust` and `sweep`.
-#[derive(clap::Args)]
-pub struct ExploreArgs {
-    /// Audit each point by the theorem only (no simulation).
-    #[arg(long)]
-    pub no_simulate: bool,
-    /// Monte Carlo runs of each point's simulation (default: simulation.runs).
-    #[arg(long, value_parser = parse_positive_count, allow_negative_numbers = true)]
-    pub runs: Option<u64>,
-}
-
-impl ExploreArgs {
-    fn options(&self, limits: &Limits) -> Result<AssessOptions, Error> {
-        Ok(AssessOptions {
-            simulate: !self.no_simulate,
-            runs: self
-                .runs
-                .map(|r| {
-                    usize::try_from(r)
-                        .map_err(|_| Error::Argument(format!("--runs {r} is too large")))
-                })
-                .transpose()?,
-            limits: limits.clone(),
-        })
-    }
-}
-
-fn parse_family(text: &str) -> Result<Family, String> {
-    Family::parse(text).map_err(|e| e.to_string())
-}
-
-fn parse_axis(text: &str) -> Result<Axis, String> {
-    Axis::parse(text).map_err(|e| e.to_string())
-}
-
-fn parse_shard(text: &str) -> Result<Shard, String> {
-    Shard::parse(text).map_err(|e| e.to_string())
-}
-
 /// The commands with a `--json` object, for `nse-check schema`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum SchemaOf {
@@ -270,31 +235,6 @@ pub enum SchemaOf {
     Certify,
     Robust,
     Tune,
-}
-
-/// `--out`, `--force` and `--format` of `simulate`, `compare` and `sweep`.
-#[derive(clap::Args)]
-pub struct OutArgs {
-    /// Write CSV files and figures to this directory (with a manifest of what was written;
-    /// files nse-check did not write are never overwritten without --force).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// With --out: overwrite files in the directory that nse-check did not write.
-    #[arg(long, requires = "out")]
-    pub force: bool,
-    /// With --out: the figures' formats, comma-separated: svg, png, pdf [default: svg].
-    #[arg(long, value_enum, value_delimiter = ',', requires = "out")]
-    pub format: Vec<Format>,
-}
-
-impl OutArgs {
-    fn request(&self) -> Option<OutRequest> {
-        self.out.clone().map(|dir| OutRequest {
-            dir,
-            force: self.force,
-            formats: self.format.clone(),
-        })
-    }
 }
 
 /// The flags of `simulate` and `compare`.
