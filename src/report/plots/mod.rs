@@ -3,7 +3,7 @@
 //! intervals, the communication rate Γ(t) (Fig. 4), the error in semi-log scale (Fig. 5), and
 //! V(t) against Theorem 1's envelope V(0)e^{−k_v t} (eq. (exp_conv)); the heat maps of
 //! `sweep`. Each is drawn by plotters (SVG backend) in the look of [`style`] and converted to
-//! PNG and PDF by [`render`] with the shipped font.
+//! PNG and PDF by [`render()`] with the shipped font.
 
 mod actions;
 mod events;

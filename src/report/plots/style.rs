@@ -12,7 +12,7 @@ use plotters::prelude::*;
 pub const WIDTH: u32 = 480;
 /// The height of a one-panel figure.
 pub const HEIGHT: u32 = 360;
-/// The figures' font family (the shipped DejaVu Sans when rendered, see [`super::render`]).
+/// The figures' font family (the shipped DejaVu Sans when rendered, see [`super::render()`]).
 pub const FONT: &str = "sans-serif";
 /// Tick labels and legends: 16 px, 8.4 pt at 3.5 in.
 pub const TICK: u32 = 16;
