@@ -479,6 +479,7 @@ impl Command {
                     check_period: *check_period,
                     period_search: !no_period_search,
                     clock_segments: *clock_segments,
+                    simulations: true,
                 })
             }
             Command::Ne { solver, .. } => Request::Ne(NeOptions { solver: *solver }),

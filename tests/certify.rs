@@ -408,6 +408,61 @@ mod with_sdp {
         );
     }
 
+    /// `certify --grid` in event mode shows the σ scale of every cell (issue #12): the
+    /// configured cell is the headline's certificate (the same numbers), and any other cell is
+    /// what `certify` itself reports at that α, β (the same searches, bit for bit), so the grid
+    /// is no second, weaker computation. A 2-player game keeps the 25 σ searches short.
+    #[test]
+    fn event_grid_shows_the_sigma_scale_of_every_cell() {
+        let text = |alpha: f64, beta: f64| {
+            format!(
+                "[game]\nlower = -2.0\nupper = 2.0\n[game.cost]\nmodel = \"linear_quadratic\"\n\
+                 matrix = [[2.0, 0.5], [0.5, 2.0]]\noffset = [1.0, -1.0]\n[graph]\n\
+                 edges = [[1, 2], [2, 1]]\n[algorithm]\nalpha = {alpha:?}\nbeta = {beta:?}\n\
+                 sigma = 0.05\neta = 1.0\nkappa = 1.1\nc = 1.0\na = 0.1\n[simulation]\n\
+                 x0 = [1.0, -1.0]\nhorizon = 5.0\nstep = 0.01\ncheck_period = 0.05\nruns = 1\n"
+            )
+        };
+        let opts = |grid: bool| CertifyOptions {
+            grid,
+            bisection_steps: 3,
+            period_search: false,
+            simulations: false,
+            ..Default::default()
+        };
+        let problem = |a, b| nse_check::config::Problem::from_toml_str(&text(a, b)).unwrap();
+        let r = certify(&problem(0.2, 2.0), &opts(true)).unwrap();
+        let grid = r.grid.as_ref().unwrap();
+        assert_eq!(grid.len(), 25);
+        let centre = &grid[12];
+        assert_eq!((centre.alpha, centre.beta), (0.2, 2.0));
+        assert_eq!(centre.rate, r.rate);
+        assert_eq!(centre.sigma_scale, r.sigma_scale_max);
+        assert!(
+            grid.iter().filter(|c| c.sigma_scale.is_some()).count() >= 5,
+            "{grid:?}"
+        );
+        // rows α·(1/4 … 4), columns β·(1/4 … 4): cell 7 is (α/2, 2β), cell 16 (2α, β/2)
+        for k in [7, 16] {
+            let c = &grid[k];
+            let alone = certify(&problem(c.alpha, c.beta), &opts(false)).unwrap();
+            assert_eq!(c.rate, alone.rate, "cell {k}");
+            assert_eq!(c.sigma_scale, alone.sigma_scale_max, "cell {k}");
+        }
+        let report = nse_check::report::render_certify(&r);
+        assert!(report.contains("Largest certified sigma scale"), "{report}");
+        // continuous mode has no σ scale
+        let c = certify(
+            &problem(0.2, 2.0),
+            &CertifyOptions {
+                mode: CertifyMode::Continuous,
+                ..opts(true)
+            },
+        )
+        .unwrap();
+        assert!(c.grid.unwrap().iter().all(|c| c.sigma_scale.is_none()));
+    }
+
     /// A directed cycle through every node (brute force over orders: N ≤ 3 here).
     fn hamiltonian(g: &Digraph) -> bool {
         let n = g.players();

@@ -8,9 +8,8 @@
 
 use crate::certify::lmi::{LqSystem, WStructure};
 use crate::certify::{
-    best_rate, cert_problem, decay_constant, linear, lq_data, proved_rate, rate_result, sampled,
-    sdp_missing, search, time_to_epsilon, CertProblem, CertifyError, CertifyMode, Evidence,
-    RateResult,
+    cert_problem, decay_constant, linear, lq_data, proved_rate, rate_result, sampled, sdp_missing,
+    search, time_to_epsilon, CertProblem, CertifyError, CertifyMode, Evidence, RateResult,
 };
 use crate::config::{Problem, TriggerKind};
 use crate::sim::SimOptions;
@@ -45,6 +44,9 @@ pub struct CertifyOptions {
     /// Clock segments of P(s) (periodic and event modes); `None`: [`sampled::segments_for`]
     /// at the configured h, [`sampled::DEFAULT_SEGMENTS`] in the check-period search.
     pub clock_segments: Option<usize>,
+    /// Run the comparison simulations (the continuous ODE and `nse-check simulate` at the file's
+    /// law); x*, its residual and the linearised rate are computed either way.
+    pub simulations: bool,
 }
 
 impl Default for CertifyOptions {
@@ -59,6 +61,7 @@ impl Default for CertifyOptions {
             check_period: None,
             period_search: true,
             clock_segments: None,
+            simulations: true,
         }
     }
 }
@@ -71,8 +74,73 @@ pub const GRID_FACTORS: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
 pub struct GridCell {
     pub alpha: f64,
     pub beta: f64,
+    /// The best verified rate at the configured σ_i (`null`: not certified).
     pub rate: Option<f64>,
     pub verified: bool,
+    /// Event mode: the largest verified scale s of the configured σ_i at this α, β (γ = 0, the
+    /// same search as `sigma_scale_max`); `null` in the other modes, with `--no-sigma-scale`,
+    /// or when no s ≥ 1e-4 is verified.
+    pub sigma_scale: Option<f64>,
+}
+
+/// One cell of the grid away from the configured point: the rate search at its (α, β) and the
+/// configured σ_i (at most 7 halvings), with the σ-scale search beside it when `sigma` (event
+/// mode), run as `certify` runs them at that α, β without the check-period search; `at(s)` is
+/// the cell's certificate problem at σ scale s.
+fn grid_cell(
+    at: &(dyn Fn(f64) -> CertProblem + Sync),
+    alpha: f64,
+    beta: f64,
+    options: &CertifyOptions,
+    sigma: bool,
+) -> Result<GridCell, CertifyError> {
+    let cp = at(1.0);
+    let mut rs = search::RateSearch::new(&cp, options.bisection_steps.min(7));
+    search::run_rounds(&mut [&mut rs], Some(1))?;
+    let mut ss = (sigma && options.sigma_scale)
+        .then(|| search::SigmaSearch::new(at, rs.zero_point.as_deref()));
+    run_searches(&mut rs, ss.as_mut(), None)?;
+    let rate = rate_result(rs).rate;
+    Ok(GridCell {
+        alpha,
+        beta,
+        verified: rate.is_some(),
+        rate,
+        sigma_scale: ss.and_then(|s| s.result()),
+    })
+}
+
+/// The rate search with the σ-scale and check-period searches beside it (those given), until
+/// every one is finished: each round shares its solves ([`search::run_rounds`]), and after each
+/// round the σ and h searches re-check the rate search's new certificates at γ = 0 (no solve).
+fn run_searches(
+    rs: &mut search::RateSearch<'_>,
+    mut sigma: Option<&mut search::SigmaSearch<'_>>,
+    mut period: Option<&mut search::PeriodSearch<'_>>,
+) -> Result<(), CertifyError> {
+    loop {
+        let more = {
+            let mut list: Vec<&mut dyn search::Search> = vec![&mut *rs];
+            if let Some(ss) = sigma.as_deref_mut() {
+                list.push(ss);
+            }
+            if let Some(ps) = period.as_deref_mut() {
+                list.push(ps);
+            }
+            search::run_rounds(&mut list, Some(1))?
+        };
+        for x in rs.take_verified() {
+            if let Some(ss) = sigma.as_deref_mut() {
+                ss.offer(&x);
+            }
+            if let Some(ps) = period.as_deref_mut() {
+                ps.offer(&x);
+            }
+        }
+        if !more {
+            return Ok(());
+        }
+    }
 }
 
 /// The check period: what was verified at the configured one, the largest verified one and the
@@ -248,17 +316,23 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
             "--clock-segments must be at least 1".into(),
         ));
     }
-    // the top of the check-period search, which also decides the clock segments at h
-    let h_upper = mode
-        .is_sampled()
-        .then(|| {
-            let sys = LqSystem::new(m.clone(), &problem.network, alg.alpha, alg.beta);
-            sampled::period_upper_bound(&sys, h / 1024.0, h * 4096.0)
-        })
-        .flatten();
-    let segments = options
-        .clock_segments
-        .unwrap_or_else(|| sampled::segments_for(h, h_upper));
+    // the top of the check-period search, which also decides the clock segments at h (for
+    // the configured α, β and for each grid cell's)
+    let upper_at = |alpha: f64, beta: f64| {
+        mode.is_sampled()
+            .then(|| {
+                let sys = LqSystem::new(m.clone(), &problem.network, alpha, beta);
+                sampled::period_upper_bound(&sys, h / 1024.0, h * 4096.0)
+            })
+            .flatten()
+    };
+    let segments_at = |upper: Option<f64>| {
+        options
+            .clock_segments
+            .unwrap_or_else(|| sampled::segments_for(h, upper))
+    };
+    let h_upper = upper_at(alg.alpha, alg.beta);
+    let segments = segments_at(h_upper);
     let search_segments = options.clock_segments.unwrap_or(sampled::DEFAULT_SEGMENTS);
     let cp = cert_problem(
         problem, &m, alg.alpha, alg.beta, mode, 1.0, structure, h, segments,
@@ -296,31 +370,7 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
     let searching_h = mode.is_sampled() && options.period_search;
     let mut period_search = searching_h
         .then(|| search::PeriodSearch::new(&period_at, h, rs.zero_point.as_deref(), h_upper));
-    // then every search at once, sharing the round's solves; after each round the σ and h
-    // searches re-check the rate search's new certificates at γ = 0 (no solve)
-    loop {
-        let more = {
-            let mut list: Vec<&mut dyn search::Search> = vec![&mut rs];
-            if let Some(ss) = sigma_search.as_mut() {
-                list.push(ss);
-            }
-            if let Some(ps) = period_search.as_mut() {
-                list.push(ps);
-            }
-            search::run_rounds(&mut list, Some(1))?
-        };
-        for x in rs.take_verified() {
-            if let Some(ss) = sigma_search.as_mut() {
-                ss.offer(&x);
-            }
-            if let Some(ps) = period_search.as_mut() {
-                ps.offer(&x);
-            }
-        }
-        if !more {
-            break;
-        }
-    }
+    run_searches(&mut rs, sigma_search.as_mut(), period_search.as_mut())?;
     let configured = rs.zero_point.is_some();
     let rate_result = rate_result(rs);
     let delta_sum0 = alg.delta0 * n as f64;
@@ -346,19 +396,33 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
         let mut cells = Vec::new();
         for fa in GRID_FACTORS {
             for fb in GRID_FACTORS {
-                let (a, bt) = (alg.alpha * fa, alg.beta * fb);
-                // the configured point is the headline's certificate (the same number)
-                let rate = if fa == 1.0 && fb == 1.0 {
-                    rate_result.rate
+                let (alpha, beta) = (alg.alpha * fa, alg.beta * fb);
+                // the configured point is the headline's certificate (the same numbers)
+                cells.push(if fa == 1.0 && fb == 1.0 {
+                    GridCell {
+                        alpha,
+                        beta,
+                        rate: rate_result.rate,
+                        verified: rate_result.rate.is_some(),
+                        sigma_scale: sigma_scale_max,
+                    }
                 } else {
-                    let cpg = cert_problem(problem, &m, a, bt, mode, 1.0, structure, h, segments);
-                    best_rate(&cpg, options.bisection_steps.min(7))?.rate
-                };
-                cells.push(GridCell {
-                    alpha: a,
-                    beta: bt,
-                    verified: rate.is_some(),
-                    rate,
+                    // the cell's problem exactly as `certify` builds it at that α, β
+                    let cell_segments = segments_at(upper_at(alpha, beta));
+                    let at = |s: f64| {
+                        cert_problem(
+                            problem,
+                            &m,
+                            alpha,
+                            beta,
+                            mode,
+                            s,
+                            structure,
+                            h,
+                            cell_segments,
+                        )
+                    };
+                    grid_cell(&at, alpha, beta, options, mode == CertifyMode::Event)?
                 });
             }
         }
@@ -366,7 +430,7 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
     } else {
         None
     };
-    let comparison = compare(problem, &cp, &m, &b);
+    let comparison = compare(problem, &cp, &m, &b, options.simulations);
     let sampled = if mode.is_sampled() {
         let x_star = comparison
             .x_star
@@ -382,13 +446,13 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
                     "not searched (--no-period-search)".to_string()
                 } else if h_upper == Some(0.0) {
                     format!(
-                        "a periodic loop with slope 0 or 1 is unstable already at h = {:.3e}",
-                        h / 1024.0
+                        "a periodic loop with slope 0 or 1 is unstable already at h = {}",
+                        crate::report::fmt_num(h / 1024.0)
                     )
                 } else {
                     format!(
-                        "no check period down to {:.3e} verified",
-                        h * search::PERIOD_SEARCH_MIN
+                        "no check period down to {} verified",
+                        crate::report::fmt_num(h * search::PERIOD_SEARCH_MIN)
                     )
                 },
             );
@@ -400,8 +464,8 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
             null_reasons.insert(
                 "h_search_upper_bound",
                 format!(
-                    "the slope-0 and slope-1 periodic loops are stable up to h = {:.3e} (floating point)",
-                    h * 4096.0
+                    "the slope-0 and slope-1 periodic loops are stable up to h = {} (floating point)",
+                    crate::report::fmt_num(h * 4096.0)
                 ),
             );
         }
@@ -465,7 +529,13 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
 
 /// What the certificate is compared with: Theorem 1 as published at the `lyap` P (its
 /// admissibility only), x* (solved once), the linearisation, an ODE simulation and the simulator.
-fn compare(problem: &Problem, cp: &CertProblem, m: &DMatrix<f64>, b: &DVector<f64>) -> Comparison {
+fn compare(
+    problem: &Problem,
+    cp: &CertProblem,
+    m: &DMatrix<f64>,
+    b: &DVector<f64>,
+    simulations: bool,
+) -> Comparison {
     let mut notes = Vec::new();
     let theorems = super::theorems(problem).ok();
     let theorem1_admissible = theorems.as_ref().map(|t| t.published.admissible);
@@ -500,7 +570,11 @@ fn compare(problem: &Problem, cp: &CertProblem, m: &DMatrix<f64>, b: &DVector<f6
             .unwrap_or(0.0);
         s.horizon.max(by_rate).min(5000.0)
     });
-    let simulated_continuous_rate = problem.simulation.as_ref().and_then(|s| {
+    let simulation = problem.simulation.as_ref().filter(|_| simulations);
+    if !simulations {
+        notes.push("comparison simulations not run".into());
+    }
+    let simulated_continuous_rate = simulation.and_then(|s| {
         let horizon = horizon.unwrap_or(s.horizon);
         let step = s.step.max(horizon / 200_000.0);
         let traj = linear::simulate_continuous(
@@ -515,13 +589,13 @@ fn compare(problem: &Problem, cp: &CertProblem, m: &DMatrix<f64>, b: &DVector<f6
         );
         linear::observed_rate(&traj, 1e-9 * traj[0].1.max(1e-300))
     });
-    if let Some(h) = horizon {
+    if let Some(h) = horizon.filter(|_| simulations) {
         notes.push(format!(
             "simulated (continuous): the ODE (x_dyn), (y_dyn) from the file's x0, y0 over [0, {h:.0}] (own RK4), decay of ||z|| fitted on the second half"
         ));
     }
     let (mut sim_cont, mut sim_conf, mut sim_law) = (None, None, None);
-    if let Some(s) = &problem.simulation {
+    if let Some(s) = simulation {
         if let Some(theorem) = &theorems {
             let run = |law: TriggerKind, runs: usize| {
                 let opts = SimOptions {

@@ -1,7 +1,7 @@
 //! Text form of the `certify` report.
 
 use super::{fmt_num, fmt_opt};
-use crate::audit::certify::{CertifyReport, GRID_FACTORS};
+use crate::audit::certify::{CertifyReport, GridCell, GRID_FACTORS};
 use crate::certify::SolverStatus;
 use std::fmt::Write;
 
@@ -278,27 +278,56 @@ pub fn render_certify(r: &CertifyReport) -> String {
         let _ = writeln!(out, "  note: {n}");
     }
     if let Some(grid) = &r.grid {
-        let _ = writeln!(
-            out,
-            "\nCertified rate over the (alpha, beta) grid ({} mode; '-' = not certified)",
-            r.mode.name()
+        grid_table(
+            &mut out,
+            r,
+            grid,
+            &format!(
+                "Certified rate over the (alpha, beta) grid ({} mode, the configured sigma_i; '-' = not certified)",
+                r.mode.name()
+            ),
+            |c| c.rate,
         );
-        let _ = write!(out, "  {:>10} |", "alpha\\beta");
-        for fb in GRID_FACTORS {
-            let _ = write!(out, " {:>10}", fmt_num(r.beta * fb));
-        }
-        let _ = writeln!(out);
-        for (ia, fa) in GRID_FACTORS.iter().enumerate() {
-            let _ = write!(out, "  {:>10} |", fmt_num(r.alpha * fa));
-            for ib in 0..GRID_FACTORS.len() {
-                let cell = &grid[ia * GRID_FACTORS.len() + ib];
-                let _ = write!(out, " {:>10}", cell.rate.map(fmt_num).unwrap_or("-".into()));
-            }
-            let _ = writeln!(out);
+        if grid.iter().any(|c| c.sigma_scale.is_some()) {
+            grid_table(
+                &mut out,
+                r,
+                grid,
+                "Largest certified sigma scale s (sigma_i * s, gamma = 0) over the same grid ('-' = none >= 1e-4)",
+                |c| c.sigma_scale,
+            );
         }
     }
     let _ = writeln!(out, "\n({:.1} s)", r.seconds);
     out
+}
+
+/// One number per (α, β) cell of the grid, rows α, columns β.
+fn grid_table(
+    out: &mut String,
+    r: &CertifyReport,
+    grid: &[GridCell],
+    title: &str,
+    value: impl Fn(&GridCell) -> Option<f64>,
+) {
+    let _ = writeln!(out, "\n{title}");
+    let _ = write!(out, "  {:>10} |", "alpha\\beta");
+    for fb in GRID_FACTORS {
+        let _ = write!(out, " {:>10}", fmt_num(r.beta * fb));
+    }
+    let _ = writeln!(out);
+    for (ia, fa) in GRID_FACTORS.iter().enumerate() {
+        let _ = write!(out, "  {:>10} |", fmt_num(r.alpha * fa));
+        for ib in 0..GRID_FACTORS.len() {
+            let cell = &grid[ia * GRID_FACTORS.len() + ib];
+            let _ = write!(
+                out,
+                " {:>10}",
+                value(cell).map(fmt_num).unwrap_or("-".into())
+            );
+        }
+        let _ = writeln!(out);
+    }
 }
 
 /// The scope of the VERIFIED line: the loop, the check period, the compact form.
