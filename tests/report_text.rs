@@ -181,3 +181,27 @@ fn ne_leads_with_the_verdict_and_names_the_lipschitz_constant() {
     assert!(text.contains("Lipschitz L_F = 5"), "{text}");
     assert!(!text.contains("L = "), "{text}");
 }
+
+/// When ξ decides no broadcast (the spectrum example: every check is decided by the
+/// deterministic part of the trigger), the report says so in plain words near the top; when ξ
+/// does decide (cournot), it does not.
+#[test]
+fn simulate_says_in_plain_words_when_xi_never_decides() {
+    let spectrum =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/spectrum_access.toml");
+    let plain = "ξ never decided a broadcast in any run";
+    let (_, text) = run(&["simulate", "--runs", "2"], &spectrum);
+    let at = text
+        .lines()
+        .position(|l| l.contains(plain))
+        .unwrap_or_else(|| panic!("no plain-words line:\n{text}"));
+    assert!(at < 6, "line {at} is not near the top:\n{text}");
+    let (_, text) = run(&["simulate", "--runs", "2", "--json"], &spectrum);
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["xi"]["decisive_checks"], 0.0);
+    let (_, text) = run(&["simulate", "--runs", "2", "--json"], &example());
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert!(v["xi"]["decisive_checks"].as_f64().unwrap() > 0.0, "{v}");
+    let (_, text) = run(&["simulate", "--runs", "2"], &example());
+    assert!(!text.contains(plain), "{text}");
+}
