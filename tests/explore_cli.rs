@@ -212,7 +212,17 @@ fn tune_on_the_example_returns_a_certified_configuration_that_bounds_holds_on() 
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("tuned.toml");
     let out_s = out.to_str().unwrap();
-    let mut args = vec!["tune", EX, "--json", "--runs", "2", "--write", out_s];
+    let mut args = vec![
+        "tune",
+        EX,
+        "--certificate",
+        "theorem",
+        "--json",
+        "--runs",
+        "2",
+        "--write",
+        out_s,
+    ];
     args.extend(FAST_CHECKS);
     let (code, out_text, err) = run(&args);
     assert_eq!(code, 0, "{err}");
@@ -268,7 +278,16 @@ fn tune_on_the_example_returns_a_certified_configuration_that_bounds_holds_on() 
         "comments kept"
     );
     // an existing file is never overwritten without --force
-    let mut again = vec!["tune", EX, "--runs", "2", "--write", out_s];
+    let mut again = vec![
+        "tune",
+        EX,
+        "--certificate",
+        "theorem",
+        "--runs",
+        "2",
+        "--write",
+        out_s,
+    ];
     again.extend(FAST_CHECKS);
     let (code, _, err) = run(&again);
     assert_eq!(code, 2);
@@ -286,7 +305,17 @@ fn tune_on_the_example_returns_a_certified_configuration_that_bounds_holds_on() 
         .map(|q| q["rate"].as_f64().unwrap())
         .fold(0.0, f64::max);
     let floor = format!("{:?}", floor * 0.5);
-    let mut args = vec!["tune", EX, "--json", "--runs", "2", "--min-rate", &floor];
+    let mut args = vec![
+        "tune",
+        EX,
+        "--certificate",
+        "theorem",
+        "--json",
+        "--runs",
+        "2",
+        "--min-rate",
+        &floor,
+    ];
     args.extend(FAST_CHECKS);
     let (code, r) = json(&args);
     assert_eq!(code, 0, "{r}");
@@ -296,7 +325,15 @@ fn tune_on_the_example_returns_a_certified_configuration_that_bounds_holds_on() 
 #[test]
 fn tune_never_certifies_past_the_check_period() {
     // the example as shipped: checks every 0.025 are far above any h_max of the theorem
-    let (code, r) = json(&["tune", EX, "--json", "--runs", "2"]);
+    let (code, r) = json(&[
+        "tune",
+        EX,
+        "--certificate",
+        "theorem",
+        "--json",
+        "--runs",
+        "2",
+    ]);
     assert_eq!(code, 1, "{r}");
     assert_eq!(r["certified"], false);
     assert!(r["parameters"].is_null() && r["rate"].is_null());
@@ -305,7 +342,15 @@ fn tune_never_certifies_past_the_check_period() {
     // the witness of issue #10 (β = 50, default checks every 0.025): nothing is certified there
     let f = write_file(common::files::SAMPLED_WITNESS);
     let path = f.path().to_str().unwrap();
-    let (code, r) = json(&["tune", path, "--json", "--runs", "1"]);
+    let (code, r) = json(&[
+        "tune",
+        path,
+        "--certificate",
+        "theorem",
+        "--json",
+        "--runs",
+        "1",
+    ]);
     assert_eq!(code, 1, "{r}");
     assert_eq!(r["check_period_source"], "default");
     // checked every 2.5e-4 it is, and the answer holds in `bounds` at that check period
@@ -320,7 +365,17 @@ fn tune_never_certifies_past_the_check_period() {
         "--set",
         "simulation.horizon=0.2",
     ];
-    let mut args = vec!["tune", path, "--json", "--runs", "1", "--write", out_s];
+    let mut args = vec![
+        "tune",
+        path,
+        "--certificate",
+        "theorem",
+        "--json",
+        "--runs",
+        "1",
+        "--write",
+        out_s,
+    ];
     args.extend(sets);
     let (code, r) = json(&args);
     assert_eq!(code, 0, "{r}");

@@ -396,6 +396,8 @@ fn robust_and_tune_outputs_validate() {
     let tune = output_of(
         "tune",
         &[
+            "--certificate",
+            "theorem",
             "--set",
             "simulation.check_period=0.00002",
             "--set",

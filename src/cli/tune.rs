@@ -13,8 +13,8 @@ pub struct TuneArgs {
     pub min_rate: Option<f64>,
     /// What may certify a point: theorem (Theorem 1 corrected and sampled at the check period),
     /// lmi (`certify`, event mode at the check period; needs a build with `--features sdp`) or
-    /// auto (both).
-    #[arg(long, value_enum, default_value_t = CertificateChoice::Theorem)]
+    /// auto (both) [default: auto in a build with `--features sdp`, else theorem].
+    #[arg(long, value_enum, default_value_t = CertificateChoice::for_this_build())]
     pub certificate: CertificateChoice,
     /// Monte Carlo runs of each point's simulation of Γ(T).
     #[arg(long, default_value_t = 4, value_parser = super::parse_positive_count, allow_negative_numbers = true)]

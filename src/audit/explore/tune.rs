@@ -34,6 +34,18 @@ pub enum CertificateChoice {
     Auto,
 }
 
+impl CertificateChoice {
+    /// The default of `--certificate`: both certificates where `certify` is built in
+    /// (`--features sdp`), else the theorem alone.
+    pub fn for_this_build() -> Self {
+        if cfg!(feature = "sdp") {
+            CertificateChoice::Auto
+        } else {
+            CertificateChoice::Theorem
+        }
+    }
+}
+
 /// What backs a reported point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]

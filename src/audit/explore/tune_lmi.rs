@@ -29,6 +29,9 @@ pub(super) fn search(
     let d = problem.network.in_degree();
     let alpha = problem.algorithm.alpha;
     let sigma_file = problem.algorithm.sigma.iter().cloned().fold(0.0, f64::max);
+    // the scan needs only the σ scale (γ = 0); the point is then certified with a rate search
+    // of 5 halvings; neither runs `certify`'s comparison simulations (the point's own short
+    // simulation measures Γ)
     let certify_at = |all: &[Override], scale: bool| {
         let p = Problem::from_toml_str_with_sets(
             text,
@@ -41,8 +44,10 @@ pub(super) fn search(
             &CertifyOptions {
                 mode: CertifyMode::Event,
                 sigma_scale: scale,
+                bisection_steps: if scale { 0 } else { 5 },
                 check_period: Some(check_period),
                 period_search: false,
+                simulations: false,
                 ..CertifyOptions::default()
             },
         )
