@@ -322,6 +322,42 @@ fn tune_on_the_example_returns_a_certified_configuration_that_bounds_holds_on() 
     assert!(r["rate"].as_f64().unwrap() >= floor.parse::<f64>().unwrap());
 }
 
+/// Issue #13's must-show in a build with `certify`: `tune` on the example as shipped (checks
+/// every 0.025, where the theorem certifies nothing) returns a configuration the LMI verified at
+/// that check period, with its Γ; every Pareto point is such a certificate, and the chosen one
+/// talks the least.
+#[cfg(feature = "sdp")]
+#[test]
+fn tune_on_the_example_as_shipped_is_certified_by_the_lmi_at_its_check_period() {
+    // --certificate auto is the default of this build
+    let (code, r) = json(&["tune", EX, "--json", "--runs", "1"]);
+    assert_eq!(code, 0, "{r}");
+    assert_eq!(r["certified"], true);
+    assert_eq!(r["certificate"], "lmi");
+    assert_eq!(r["check_period"], 0.025);
+    assert_eq!(r["parameters"]["check_period"], 0.025);
+    assert!(r["rate"].as_f64().unwrap() > 0.0, "{r}");
+    let gamma = r["communication_rate"].as_f64().unwrap();
+    assert!(gamma > 0.0 && gamma <= 1.0, "{r}");
+    let pareto = r["pareto"].as_array().unwrap();
+    assert!(!pareto.is_empty());
+    for q in pareto {
+        assert_eq!(q["certificate"], "lmi", "{q}");
+        assert_eq!(q["parameters"]["check_period"], 0.025, "{q}");
+        assert!(q["rate"].as_f64().unwrap() > 0.0, "{q}");
+        assert!(q["communication_rate"].as_f64().unwrap() >= gamma, "{q}");
+    }
+    // the file's own σ_i = 0.8/d_i are not certified at 0.025 (certify: s_max ≈ 0.083)
+    let sigma: Vec<f64> = r["parameters"]["sigma"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let file = [0.4, 0.4, 0.4, 0.8, 0.8];
+    assert!(sigma.iter().zip(file).all(|(s, f)| *s < f), "{sigma:?}");
+}
+
 #[test]
 fn tune_never_certifies_past_the_check_period() {
     // the example as shipped: checks every 0.025 are far above any h_max of the theorem
