@@ -300,7 +300,8 @@ where
     Ok(())
 }
 
-/// A caption's lines: words wrapped at [`NOTE_CHARS`] characters, at most three lines.
+/// A caption's lines: words wrapped at [`NOTE_CHARS`] characters, at most [`NOTE_LINES`] lines
+/// (the last one ends with an ellipsis when the text is longer; the report has it whole).
 pub fn note_lines(text: &str) -> Vec<String> {
     let mut lines: Vec<String> = Vec::new();
     for word in text.split_whitespace() {
@@ -312,15 +313,19 @@ pub fn note_lines(text: &str) -> Vec<String> {
             _ => lines.push(word.to_string()),
         }
     }
-    if lines.len() > 3 {
-        lines.truncate(3);
-        lines[2] = clip_text(&format!("{} …", lines[2]), NOTE_CHARS);
+    if lines.len() > NOTE_LINES {
+        lines.truncate(NOTE_LINES);
+        let last = &mut lines[NOTE_LINES - 1];
+        *last = clip_text(&format!("{last} …"), NOTE_CHARS);
     }
     lines
 }
 
-/// Characters of a caption line across the canvas.
-pub const NOTE_CHARS: usize = 60;
+/// Characters of a caption line across the narrowest canvas (DejaVu Sans at the caption size
+/// averages about 17 px a character on 960 px; 60 overflowed the right edge).
+pub const NOTE_CHARS: usize = 52;
+/// Lines of a caption at most.
+pub const NOTE_LINES: usize = 4;
 
 /// The height a caption takes at the bottom of the canvas (0 without one).
 pub fn note_height(text: Option<&str>) -> u32 {
