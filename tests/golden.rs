@@ -4,9 +4,11 @@
 //! The comparison is exact on everything but numbers: keys, their order, strings, nesting and
 //! the spelling of every number. A number may differ from the stored one only in its last bits
 //! (relative 1e-12), which the CPU's vector width can change in BLAS and faer; the test says how
-//! many numbers did. Keys that report wall-clock time (`seconds`, `*_seconds`) must be absent:
-//! `--json` prints them only with `--timing` (tests/certify_cli.rs checks that they come back). `NSE_GOLDEN_BLESS=1` rewrites the stored files (and the test then fails
-//! once, so that a blessing is never silent).
+//! many numbers did. `certify`'s outputs are SDP solutions, whose numbers move with the CPU's
+//! BLAS kernels: they are compared as [`Numbers::Solver`] says. Keys that report wall-clock time
+//! (`seconds`, `*_seconds`) must be absent: `--json` prints them only with `--timing`
+//! (tests/certify_cli.rs checks that they come back). `NSE_GOLDEN_BLESS=1` rewrites the stored
+//! files (and the test then fails once, so that a blessing is never silent).
 
 mod common;
 
@@ -105,9 +107,122 @@ fn compare(got: &str, stored: &str) -> Result<usize, String> {
     Ok(last_bits)
 }
 
+/// How the numbers of an output are compared with the stored ones.
+#[derive(Clone, Copy)]
+#[cfg_attr(not(feature = "sdp"), allow(dead_code))]
+enum Numbers {
+    /// To the last bits (relative 1e-12).
+    Exact,
+    /// The output of an SDP solve (`certify`): Clarabel stops at its first iterate feasible
+    /// enough to be checked, and which iterate that is depends on the last bits of OpenBLAS's
+    /// kernels, which differ between CPUs. Measured between the machine that stored the files
+    /// and an AMD EPYC one (2026-12-21), with the same structure, strings, flags and integer
+    /// counts (solver runs, iterations, solves): the reported rates, h_max, C and times moved by
+    /// at most 1.3e-3 relative, and the evidence of the solver's W (eigenvalue estimates,
+    /// margins, rounding bounds, multipliers) by up to 33 % where it is about 1e-10. So: every
+    /// number outside `evidence` within relative 1e-2, every integer exact, and in `evidence`
+    /// the sign of every number (a proved margin stays positive); `verified` flags are exact as
+    /// every other token.
+    Solver,
+}
+
+/// Compares `got` with `stored` as JSON values under [`Numbers::Solver`]; Err with the first
+/// difference.
+fn compare_solver(got: &str, stored: &str) -> Result<usize, String> {
+    use serde_json::Value;
+    fn walk(a: &Value, b: &Value, path: &str, evidence: bool, n: &mut usize) -> Result<(), String> {
+        let differ = || format!("{a} where {b} was stored, at {path}");
+        match (a, b) {
+            (Value::Object(x), Value::Object(y)) => {
+                if !x.keys().eq(y.keys()) {
+                    return Err(format!("keys differ at {path}"));
+                }
+                for (k, v) in x {
+                    let ev = evidence || k.contains("evidence");
+                    walk(v, &y[k], &format!("{path}.{k}"), ev, n)?;
+                }
+                Ok(())
+            }
+            (Value::Array(x), Value::Array(y)) => {
+                if x.len() != y.len() {
+                    return Err(format!(
+                        "{} items where {} were stored, at {path}",
+                        x.len(),
+                        y.len()
+                    ));
+                }
+                for (k, (u, v)) in x.iter().zip(y).enumerate() {
+                    walk(u, v, &format!("{path}[{k}]"), evidence, n)?;
+                }
+                Ok(())
+            }
+            (Value::Number(x), Value::Number(y)) if x != y => {
+                if x.is_f64() != y.is_f64() || !x.is_f64() {
+                    return Err(differ());
+                }
+                let (u, v) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+                let ok = if evidence {
+                    u.signum() == v.signum()
+                } else {
+                    (u - v).abs() <= 1e-2 * u.abs().max(v.abs())
+                };
+                *n += 1;
+                if ok {
+                    Ok(())
+                } else {
+                    Err(differ())
+                }
+            }
+            // the evidence's messages quote its numbers: the words must agree
+            (Value::String(x), Value::String(y)) if evidence && mask(x) == mask(y) => Ok(()),
+            _ if a == b => Ok(()),
+            _ => Err(differ()),
+        }
+    }
+    /// `s` with every number in it (a run of digits, '.', 'e', '+', '-' holding a digit) as '#'.
+    fn mask(s: &str) -> String {
+        let numeric = |c: char| c.is_ascii_digit() || matches!(c, '.' | 'e' | '+' | '-');
+        let mut out = String::new();
+        let mut run = String::new();
+        for c in s.chars().chain(std::iter::once(' ')) {
+            if numeric(c) {
+                run.push(c);
+                continue;
+            }
+            if run.chars().any(|c| c.is_ascii_digit()) {
+                out.push('#');
+            } else {
+                out.push_str(&run);
+            }
+            run.clear();
+            out.push(c);
+        }
+        out.pop();
+        out
+    }
+    let (a, b): (Value, Value) = (
+        serde_json::from_str(got).map_err(|e| format!("output is not JSON: {e}"))?,
+        serde_json::from_str(stored).map_err(|e| format!("stored file is not JSON: {e}"))?,
+    );
+    let mut n = 0;
+    walk(&a, &b, "", false, &mut n)?;
+    Ok(n)
+}
+
 /// Runs `nse-check <args> --json` (with `file` as the game file) and checks stdout and the exit
 /// code against `tests/data/golden/<name>.json` and `.code`.
 fn check(name: &str, command: &str, file: &std::path::Path, extra: &[&str]) -> Result<(), String> {
+    check_numbers(name, command, file, extra, Numbers::Exact)
+}
+
+/// [`check`] with the numbers compared as `numbers` says.
+fn check_numbers(
+    name: &str,
+    command: &str,
+    file: &std::path::Path,
+    extra: &[&str],
+    numbers: Numbers,
+) -> Result<(), String> {
     let out = common::cli::nse()
         .arg(command)
         .arg(file)
@@ -144,10 +259,14 @@ fn check(name: &str, command: &str, file: &std::path::Path, extra: &[&str]) -> R
             stored_code.trim()
         ));
     }
-    match compare(&got, &stored) {
+    let compared = match numbers {
+        Numbers::Exact => compare(&got, &stored),
+        Numbers::Solver => compare_solver(&got, &stored),
+    };
+    match compared {
         Ok(0) => Ok(()),
         Ok(n) => {
-            eprintln!("{name}: {n} numbers differ from the stored ones in their last bits");
+            eprintln!("{name}: {n} numbers differ from the stored ones (within the tolerance)");
             Ok(())
         }
         Err(e) => Err(format!("{name}: {e}")),
@@ -201,13 +320,20 @@ fn json_of_bounds_ne_simulate_and_compare_is_as_stored() {
 fn json_of_certify_is_as_stored() {
     let (_dir, ex, two, _) = files();
     all_of(vec![
-        check("certify_example", "certify", &ex, &["--mode", "continuous"]),
-        check("certify_two_player", "certify", &two, &[]),
-        check(
+        check_numbers(
+            "certify_example",
+            "certify",
+            &ex,
+            &["--mode", "continuous"],
+            Numbers::Solver,
+        ),
+        check_numbers("certify_two_player", "certify", &two, &[], Numbers::Solver),
+        check_numbers(
             "certify_two_player_periodic",
             "certify",
             &two,
             &["--mode", "periodic"],
+            Numbers::Solver,
         ),
     ]);
 }
@@ -228,4 +354,27 @@ fn the_comparison_sees_a_changed_key_a_changed_number_and_tolerates_last_bits() 
     assert!(compare(&stored.replace("\"x\"", "\"y\""), stored).is_err());
     assert!(compare(&stored.replace("1.0", "null"), stored).is_err());
     assert!(compare(&stored.replace("}", ", \"c\": 1}"), stored).is_err());
+}
+
+/// The solver comparison still sees what a script reads: a rate off by 2 %, a margin that
+/// changes sign, a different iteration count or other words in a message all fail it; a rate off
+/// by 0.5 % and a margin off by a third (same sign) do not.
+#[test]
+fn the_solver_comparison_rejects_what_matters() {
+    let stored = r#"{"rate": 0.04, "iterations": 12, "rate_result": {"evidence": {"margin": 1e-10, "failure": "c = 3.9e-21 at pivot 9"}}}"#;
+    let with = |rate: &str, iterations: &str, margin: &str, failure: &str| {
+        format!(
+            r#"{{"rate": {rate}, "iterations": {iterations}, "rate_result": {{"evidence": {{"margin": {margin}, "failure": "{failure}"}}}}}}"#
+        )
+    };
+    let ok = with("0.0402", "12", "1.33e-10", "c = 4.1e-21 at pivot 9");
+    assert!(compare_solver(&ok, stored).is_ok());
+    for bad in [
+        with("0.0408", "12", "1e-10", "c = 3.9e-21 at pivot 9"),
+        with("0.04", "13", "1e-10", "c = 3.9e-21 at pivot 9"),
+        with("0.04", "12", "-1e-10", "c = 3.9e-21 at pivot 9"),
+        with("0.04", "12", "1e-10", "c = 3.9e-21 at row 9"),
+    ] {
+        assert!(compare_solver(&bad, stored).is_err(), "{bad}");
+    }
 }
