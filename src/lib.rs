@@ -6,6 +6,37 @@
 //! [`equilibrium`], [`sim`], [`sampled`], [`certify`]; each uses only the ones below it) to one
 //! pipeline per command ([`audit`], the only module that combines engines), whose report is
 //! printed by [`report`] as text or JSON (and, for `--out`, as CSV and SVG files).
+//!
+//! # As a library
+//!
+//! Every command is a function of [`audit`] on a validated [`config::Problem`]; the command line
+//! adds only the flags, the printing and the exit code. `bounds` on a file, then on the same file
+//! with one value replaced exactly as `--set` replaces it:
+//!
+//! ```
+//! use nse_check::audit::{bounds, BoundsOptions};
+//! use nse_check::config::overrides::Override;
+//! use nse_check::config::{Limits, Problem, Workload};
+//!
+//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/cournot.toml");
+//! let text = std::fs::read_to_string(path)?;
+//! let problem = Problem::from_toml_str(&text)?;
+//! let report = bounds(&problem, &BoundsOptions::default())?;
+//! // σ_i, β and α = 0.3 all miss the corrected theorem on the shipped file
+//! assert_eq!(report.exit_code(), 1);
+//! assert!(!report.verdict_reasons.is_empty());
+//! let text_report = nse_check::report::render_bounds(&report);
+//! assert!(text_report.starts_with("nse-check bounds: FAILS"));
+//!
+//! // the same file with a smaller step, as `--set algorithm.alpha=0.01` gives it
+//! let sets = [Override::parse("algorithm.alpha=0.01")?];
+//! let smaller =
+//!     Problem::from_toml_str_with_sets(&text, &sets, &Limits::default(), &Workload::Bounds)?;
+//! assert_eq!(smaller.algorithm.alpha, 0.01);
+//! let again = bounds(&smaller, &BoundsOptions::default())?;
+//! println!("{}", again.verdict.name());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 #![allow(clippy::needless_range_loop)] // numerical code indexes vectors and matrices by the paper's subscripts
 
