@@ -1,5 +1,7 @@
 //! `bounds` on random strongly connected digraphs and random linear-quadratic games,
-//! N = 10, 50, 100, 200 (targets: N = 100 under 1 s, N = 200 under 10 s in release).
+//! N = 10, 50, 100, 200 in group `bounds` and N = 500 in its own group `bounds_large` (issue #11:
+//! N = 200 under 2 s, N = 500 under 90 s in release). Criterion takes at least 10 samples, so
+//! `bounds_large` runs the N = 500 audit at least 11 times; filter it out with `-- bounds/`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::{DMatrix, DVector};
@@ -67,5 +69,17 @@ fn bench_bounds(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_bounds);
+fn bench_bounds_large(c: &mut Criterion) {
+    let mut group = c.benchmark_group("bounds_large");
+    group.sample_size(10);
+    group.measurement_time(std::time::Duration::from_secs(30));
+    let n = 500usize;
+    let problem = random_problem(n, n as u64);
+    group.bench_with_input(BenchmarkId::from_parameter(n), &problem, |bch, p| {
+        bch.iter(|| bounds(p, &BoundsOptions::default()).expect("bounds runs"))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_bounds, bench_bounds_large);
 criterion_main!(benches);
