@@ -158,6 +158,60 @@ impl BoundsReport {
 
 /// Runs the `bounds` audit.
 pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport, Error> {
+    let lemma = Lemma1::of(problem, options.strategy)?;
+    bounds_with(problem, options, &lemma)
+}
+
+/// Lemma 1 for both P strategies, as `bounds` reports them: it depends on the digraph alone, so
+/// the re-audits of [`super::suggest`] (which change α, β, σ_i and the check period, never the
+/// graph) reuse it instead of solving N Lyapunov equations and N linear programs again.
+pub struct Lemma1 {
+    strategies: Vec<StrategyOutcome>,
+    /// The summary and the P_j blocks of `options.strategy`.
+    selected: (LyapunovSummary, Vec<nalgebra::DMatrix<f64>>),
+    strategy: PStrategy,
+}
+
+impl Lemma1 {
+    pub fn of(problem: &Problem, strategy: PStrategy) -> Result<Self, Error> {
+        let mut strategies = Vec::new();
+        let mut selected = None;
+        for s in [PStrategy::Lyap, PStrategy::Diagonal] {
+            match lemma1_with_blocks(&problem.network, s) {
+                Ok((summary, blocks)) => {
+                    if s == strategy {
+                        selected = Some((summary.clone(), blocks));
+                    }
+                    strategies.push(StrategyOutcome::Solved(summary));
+                }
+                Err(e) if s == strategy => return Err(super::lemma1_failed(problem, e)),
+                Err(e) => strategies.push(StrategyOutcome::Failed {
+                    strategy: s,
+                    error: e.to_string(),
+                }),
+            }
+        }
+        let selected =
+            selected.ok_or_else(|| Error::Computation("no Lyapunov pair was computed".into()))?;
+        Ok(Self {
+            strategies,
+            selected,
+            strategy,
+        })
+    }
+}
+
+/// [`bounds`] with Lemma 1 already solved for `problem`'s digraph (and `options.strategy`).
+pub fn bounds_with(
+    problem: &Problem,
+    options: &BoundsOptions,
+    lemma: &Lemma1,
+) -> Result<BoundsReport, Error> {
+    if lemma.strategy != options.strategy {
+        return Err(Error::Computation(
+            "Lemma 1 was solved for another P strategy".into(),
+        ));
+    }
     let network = &problem.network;
     let graph = GraphReport {
         strongly_connected: network.is_strongly_connected(),
@@ -166,25 +220,9 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
         edges: network.edge_count(),
         m_matrix: is_nonsingular_m_matrix(network),
     };
-    let mut strategies = Vec::new();
-    let mut selected = None;
-    for strategy in [PStrategy::Lyap, PStrategy::Diagonal] {
-        match lemma1_with_blocks(network, strategy) {
-            Ok((summary, blocks)) => {
-                if strategy == options.strategy {
-                    selected = Some((summary.clone(), blocks));
-                }
-                strategies.push(StrategyOutcome::Solved(summary));
-            }
-            Err(e) if strategy == options.strategy => return Err(super::lemma1_failed(problem, e)),
-            Err(e) => strategies.push(StrategyOutcome::Failed {
-                strategy,
-                error: e.to_string(),
-            }),
-        }
-    }
-    let (lyapunov, p_blocks) =
-        selected.ok_or_else(|| Error::Computation("no Lyapunov pair was computed".into()))?;
+    let strategies = lemma.strategies.clone();
+    let (lyapunov, p_blocks) = (&lemma.selected.0, &lemma.selected.1);
+    let lyapunov = lyapunov.clone();
     let game = game_constants(&problem.game);
     let parameters = super::theorem_inputs(problem, &lyapunov, &game);
     let published = published(&parameters);
@@ -253,7 +291,7 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
         report.communication = super::suggest::short_simulation(problem).ok();
     }
     if options.suggest {
-        match super::suggest::suggest(problem, &report, options) {
+        match super::suggest::suggest(problem, &report, options, lemma) {
             Ok(s) => report.suggestion = Some(s),
             Err(why) => report.suggestion_reason = Some(why),
         }
@@ -284,12 +322,22 @@ fn failed_conditions(t: &TheoremReport) -> Vec<String> {
         }
     }
     if let Some(k) = out.iter().position(|l| l.starts_with("sigma_i ")) {
-        out[k] = format!(
-            "{} fails for player{} {} (corrected Theorem 1)",
-            out[k],
-            if sigma_players.len() == 1 { "" } else { "s" },
-            sigma_players.join(", ")
-        );
+        // one condition per player; a long list is shortened (the JSON has every condition)
+        let players = t
+            .conditions
+            .iter()
+            .filter(|c| c.name.starts_with("sigma_"))
+            .count();
+        let who = match sigma_players.len() {
+            1 => format!("player {}", sigma_players[0]),
+            m if m == players && m > 10 => format!("all {m} players"),
+            m if m > 10 => format!(
+                "{m} of {players} players ({}, …)",
+                sigma_players[..8].join(", ")
+            ),
+            _ => format!("players {}", sigma_players.join(", ")),
+        };
+        out[k] = format!("{} fails for {who} (corrected Theorem 1)", out[k]);
     }
     out
 }

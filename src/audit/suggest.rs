@@ -8,7 +8,7 @@
 //! The communication cost of the suggestion, Γ(T) (broadcasts over N × checks), comes from a
 //! short simulation of the suggested configuration by the audit layer's simulator.
 
-use super::bounds::{bounds, BoundsOptions, BoundsReport, BoundsVerdict};
+use super::bounds::{bounds_with, BoundsOptions, BoundsReport, BoundsVerdict, Lemma1};
 use crate::config::{fmt_exact, fmt_num, Problem, SigmaSpec};
 use serde::Serialize;
 
@@ -227,6 +227,7 @@ pub fn suggest(
     problem: &Problem,
     report: &BoundsReport,
     options: &BoundsOptions,
+    lemma: &Lemma1,
 ) -> Result<Suggestion, String> {
     if report.verdict == BoundsVerdict::Holds {
         return Err("the verdict holds: nothing to change".into());
@@ -295,7 +296,7 @@ pub fn suggest(
     // still fails (its h_max grows as α shrinks)
     let mut candidate = with_values(problem, sigma, beta, alpha);
     for _ in 0..8 {
-        let r = bounds(&candidate, &inner).map_err(|e| e.to_string())?;
+        let r = bounds_with(&candidate, &inner, lemma).map_err(|e| e.to_string())?;
         if r.verdict == BoundsVerdict::Holds {
             return Ok(finish(&candidate, changes));
         }
