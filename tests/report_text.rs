@@ -205,3 +205,35 @@ fn simulate_says_in_plain_words_when_xi_never_decides() {
     let (_, text) = run(&["simulate", "--runs", "2"], &example());
     assert!(!text.contains(plain), "{text}");
 }
+
+/// A σ_i condition that fails for many players is one short line: "all 12 players", not twelve
+/// numbers (the JSON keeps one condition per player).
+#[test]
+fn a_sigma_failure_for_every_player_is_one_short_line() {
+    let n = 12;
+    let row = |i: usize| {
+        let v: Vec<String> = (0..n)
+            .map(|j| if i == j { "2.0".into() } else { "0.0".into() })
+            .collect();
+        format!("[{}]", v.join(", "))
+    };
+    let matrix: Vec<String> = (0..n).map(row).collect();
+    let edges: Vec<String> = (1..=n).map(|i| format!("[{i}, {}]", i % n + 1)).collect();
+    let text = format!(
+        "[game]\nlower = -1.0\nupper = 1.0\n[game.cost]\nmodel = \"linear_quadratic\"\n\
+         matrix = [{}]\noffset = {:?}\n[graph]\nedges = [{}]\n[algorithm]\nalpha = 0.01\n\
+         beta = 10.0\nsigma = 0.5\neta = 1.0\nkappa = 1.1\nc = 1.0\na = 0.5\n",
+        matrix.join(", "),
+        vec![0.5; n],
+        edges.join(", ")
+    );
+    let f = write_file(&text);
+    let (code, out) = run(&["bounds"], f.path());
+    assert_eq!(code, 1, "{out}");
+    let line = out
+        .lines()
+        .find(|l| l.contains("sigma_i < sigma_max fails"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(line.contains("for all 12 players"), "{line}");
+    assert!(!line.contains("11, 12"), "{line}");
+}
