@@ -264,7 +264,7 @@ pub fn bounds_with(
         &sampled,
         verdict == BoundsVerdict::Holds,
         equilibrium.as_ref(),
-        &p_blocks,
+        p_blocks,
         options.epsilon,
     );
     let mut report = BoundsReport {
