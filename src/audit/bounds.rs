@@ -288,7 +288,7 @@ pub fn bounds_with(
         communication: None,
     };
     if options.suggest && report.verdict == BoundsVerdict::Holds {
-        report.communication = super::suggest::short_simulation(problem).ok();
+        report.communication = super::suggest::short_simulation(problem, &report).ok();
     }
     if options.suggest {
         match super::suggest::suggest(problem, &report, options, lemma) {

@@ -463,6 +463,22 @@ pub fn theorems(problem: &Problem) -> Result<Theorems, crate::Error> {
     ))
 }
 
+/// [`prerequisites`] from a `bounds` report of the same problem when it has them: its x* and,
+/// when it used the `lyap` P (the simulator's, [`theorems`]), its Theorem 1 inputs, so Lemma 1
+/// and the equilibrium are not solved again; otherwise [`prerequisites`].
+pub fn prerequisites_from(
+    problem: &Problem,
+    report: &super::BoundsReport,
+) -> Result<(DVector<f64>, Theorems), crate::Error> {
+    match &report.equilibrium {
+        Some(e) if report.lyapunov.strategy == crate::lyapunov::PStrategy::Lyap => Ok((
+            DVector::from_vec(e.x.clone()),
+            Theorems::at(&report.parameters, problem.network.estimate_matrix_norm()),
+        )),
+        _ => prerequisites(problem),
+    }
+}
+
 /// What the simulator needs besides the problem: x* from [`crate::equilibrium::solve`] and the
 /// Theorem 1 both ways ([`theorems`]).
 pub fn prerequisites(problem: &Problem) -> Result<(DVector<f64>, Theorems), crate::Error> {

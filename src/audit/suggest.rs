@@ -298,7 +298,7 @@ pub fn suggest(
     for _ in 0..8 {
         let r = bounds_with(&candidate, &inner, lemma).map_err(|e| e.to_string())?;
         if r.verdict == BoundsVerdict::Holds {
-            return Ok(finish(&candidate, changes));
+            return Ok(finish(&candidate, &r, changes));
         }
         let s = &r.sampled;
         match (s.h_max, candidate.simulation.as_mut()) {
@@ -353,8 +353,9 @@ pub fn suggest(
     Err("no configuration within a few halvings of α holds".into())
 }
 
-/// The suggestion's TOML, `--set` arguments and short simulation.
-fn finish(candidate: &Problem, changes: Vec<Change>) -> Suggestion {
+/// The suggestion's TOML, `--set` arguments and short simulation (`report`: `bounds` on
+/// `candidate`).
+fn finish(candidate: &Problem, report: &BoundsReport, changes: Vec<Change>) -> Suggestion {
     let mut toml = String::new();
     for section in ["algorithm", "simulation"] {
         let keys: Vec<&Change> = changes
@@ -374,7 +375,7 @@ fn finish(candidate: &Problem, changes: Vec<Change>) -> Suggestion {
         .iter()
         .map(|c| format!("{}={}", c.key, fmt_exact(c.value)))
         .collect();
-    let (communication, communication_reason) = match short_simulation(candidate) {
+    let (communication, communication_reason) = match short_simulation(candidate, report) {
         Ok(c) => (Some(c), None),
         Err(e) => (None, Some(e)),
     };
@@ -388,8 +389,12 @@ fn finish(candidate: &Problem, changes: Vec<Change>) -> Suggestion {
 }
 
 /// Γ(T) of `problem` from [`SHORT_RUNS`] runs of its law at its seed, over its horizon or the
-/// first [`SHORT_CHECKS`] checks when that is shorter.
-pub(crate) fn short_simulation(problem: &Problem) -> Result<Communication, String> {
+/// first [`SHORT_CHECKS`] checks when that is shorter; `report` is `bounds` on `problem`, whose
+/// x* and Theorem 1 the simulation reuses ([`super::simulate::prerequisites_from`]).
+pub(crate) fn short_simulation(
+    problem: &Problem,
+    report: &BoundsReport,
+) -> Result<Communication, String> {
     let mut problem = problem.clone();
     let sim = problem
         .simulation
@@ -402,15 +407,14 @@ pub(crate) fn short_simulation(problem: &Problem) -> Result<Communication, Strin
     let sim = sim.clone();
     let problem = &problem;
     let runs = sim.runs.min(SHORT_RUNS);
-    let options = super::simulate::SimulateOptions {
-        law: None,
-        sim: crate::sim::SimOptions {
-            runs: Some(runs),
-            ..Default::default()
-        },
-        threads: None,
+    let options = crate::sim::SimOptions {
+        runs: Some(runs),
+        ..Default::default()
     };
-    let (r, _) = super::simulate::run_simulate(problem, &options).map_err(|e| e.to_string())?;
+    let (x_star, theorems) =
+        super::simulate::prerequisites_from(problem, report).map_err(|e| e.to_string())?;
+    let (r, _) = super::simulate::simulate(problem, None, &x_star, &theorems, &options)
+        .map_err(|e| e.to_string())?;
     Ok(Communication {
         law: r.law,
         runs: r.runs,

@@ -10,12 +10,11 @@ mod tune_lmi;
 pub mod tune_write;
 
 use crate::audit::bounds::{bounds, BoundsOptions, BoundsVerdict};
-use crate::audit::simulate::{prerequisites, simulate};
+use crate::audit::simulate::{prerequisites_from, simulate};
 use crate::config::overrides::Override;
 use crate::config::{Limits, Problem, Workload};
 use crate::sim::metrics::VerdictStatus;
 use crate::sim::SimOptions;
-use crate::theorem::Theorems;
 use serde::Serialize;
 
 /// What one point of the exploration is worth: the `bounds` verdict (corrected theorem, and the
@@ -114,13 +113,7 @@ fn assess_problem(problem: &Problem, options: &AssessOptions) -> Result<Assessme
     if options.simulate && problem.simulation.is_some() {
         // x* and Theorem 1 as `bounds` just computed them; without x* the simulator's own
         // prerequisites give the error
-        let (x_star, theorems) = match &b.equilibrium {
-            Some(e) => (
-                nalgebra::DVector::from_vec(e.x.clone()),
-                Theorems::at(&b.parameters, problem.network.estimate_matrix_norm()),
-            ),
-            None => prerequisites(problem)?,
-        };
+        let (x_star, theorems) = prerequisites_from(problem, &b)?;
         let sim_options = SimOptions {
             runs: options.runs,
             ..SimOptions::default()
