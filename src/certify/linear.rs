@@ -6,8 +6,18 @@ use super::lmi::{closed_loop_matrix, LqSystem};
 use crate::game::Game;
 use nalgebra::{DMatrix, DVector};
 
+/// From this dimension on, [`spectral_abscissa`] uses faer's multishift QR (with aggressive
+/// early deflation) instead of nalgebra's double-shift QR: at dim 420 (N = 20 in continuous
+/// mode) nalgebra's took most of a `certify` run.
+const FAER_EIGENVALUES_FROM: usize = 128;
+
 /// max Re λ(A), by the real Schur form. `None` when the QR iteration does not converge.
 pub fn spectral_abscissa(a: &DMatrix<f64>) -> Option<f64> {
+    if a.nrows() >= FAER_EIGENVALUES_FROM && a.iter().all(|v| v.is_finite()) {
+        let f = faer::Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)]);
+        let ev = f.eigenvalues_from_real().ok()?;
+        return Some(ev.iter().map(|c| c.re).fold(f64::NEG_INFINITY, f64::max));
+    }
     let ev = complex_eigenvalues_within(a, 1_000_000)?;
     Some(ev.iter().map(|c| c.re).fold(f64::NEG_INFINITY, f64::max))
 }
@@ -91,7 +101,16 @@ pub fn linearisation_slopes(
 }
 
 /// −(spectral abscissa) of A + B diag(k) C: the decay rate of the linear loop with slopes k.
+/// With every slope 0 the loop is block triangular (ε̇_x = −ε_x, ỹ̇_·j = β a_·j ε_x,j −
+/// β H_j ỹ_·j), so its spectrum is {−1} and the −β λ(H_j), computed block by block.
 pub fn linear_rate(sys: &LqSystem, slope: &DVector<f64>) -> Option<f64> {
+    if slope.iter().all(|&k| k == 0.0) {
+        let mut rate: f64 = 1.0;
+        for h in &sys.h_blocks {
+            rate = rate.min(-spectral_abscissa(&(-h * sys.beta))?);
+        }
+        return Some(rate);
+    }
     spectral_abscissa(&closed_loop_matrix(sys, slope)).map(|a| -a)
 }
 
