@@ -116,8 +116,11 @@ pub enum Command {
         /// Also tabulate the certified rate over alpha*{1/4,1/2,1,2,4} x beta*{1/4,1/2,1,2,4}.
         #[arg(long)]
         grid: bool,
-        /// Free entries of the Lyapunov matrix W (star: chordal, scales; full: dense, N <= 5).
-        #[arg(long, value_enum, default_value_t = WStructure::Star)]
+        /// The Lyapunov matrix W: star (chordal; minutes and gigabytes from N = 12 on), full
+        /// (dense, N <= 5), block (continuous mode only: W fixed up to N + N(N+1)/2 numbers,
+        /// one 2N x 2N cone; weaker, scales to tens of players), auto (block in continuous mode
+        /// from 12 players on, star otherwise).
+        #[arg(long, value_enum, default_value_t = WStructure::Auto)]
         structure: WStructure,
         /// Resolution of the rate search: it stops at (upper bound)/2^steps (at most 40).
         #[arg(long, default_value_t = 8, value_parser = parse_count, allow_negative_numbers = true)]

@@ -54,7 +54,7 @@ impl Default for CertifyOptions {
         Self {
             mode: CertifyMode::Event,
             grid: false,
-            structure: WStructure::Star,
+            structure: WStructure::Auto,
             bisection_steps: 8,
             epsilon: 1e-3,
             sigma_scale: true,
@@ -310,7 +310,9 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
         )));
     }
     let mode = options.mode;
-    let structure = options.structure;
+    let structure = options
+        .structure
+        .resolve(problem.network.players(), mode == CertifyMode::Continuous);
     if options.clock_segments == Some(0) {
         return Err(Error::Argument(
             "--clock-segments must be at least 1".into(),
@@ -337,6 +339,12 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
     let cp = cert_problem(
         problem, &m, alg.alpha, alg.beta, mode, 1.0, structure, h, segments,
     );
+    if structure == WStructure::Block && mode != CertifyMode::Continuous {
+        return Err(Error::Unsupported(format!(
+            "--structure block covers --mode continuous only so far (not {}); use star",
+            mode.name()
+        )));
+    }
     if structure == WStructure::Full && n > 5 {
         return Err(Error::Unsupported(format!(
             "--structure full builds a dense LMI of size {}; use star for N = {n} > 5",

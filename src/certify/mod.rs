@@ -14,6 +14,7 @@
 // `!(x > 0.0)` on purpose throughout: a NaN must fail every check, never pass one.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod block;
 pub mod linear;
 pub mod lmi;
 pub mod problem;

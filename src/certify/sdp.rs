@@ -14,7 +14,7 @@
 //! minimising the traces of the Lyapunov matrices and the sum of the multipliers to keep the
 //! solution bounded ([`super::problem::CertProblem::objective`]).
 
-use super::lmi::Sink;
+use super::lmi::{Sink, WStructure};
 use super::problem::CertProblem;
 use super::CertifyError;
 use clarabel::algebra::CscMatrix;
@@ -25,7 +25,7 @@ use clarabel::solver::{
 extern crate openblas_src;
 
 /// svec index of (p, q), p ≤ q.
-fn svec_index(p: usize, q: usize) -> usize {
+pub(crate) fn svec_index(p: usize, q: usize) -> usize {
     q * (q + 1) / 2 + p
 }
 
@@ -103,7 +103,9 @@ pub const EARLY_STOP_SCALED_RESIDUAL: f64 = 0.5;
 
 /// Solver settings: quiet, faer's supernodal LDL, Clarabel's chordal decomposition; iterative
 /// refinement only for [`SolveDepth::Converged`].
-fn settings(depth: SolveDepth) -> Result<clarabel::solver::DefaultSettings<f64>, String> {
+pub(crate) fn settings(
+    depth: SolveDepth,
+) -> Result<clarabel::solver::DefaultSettings<f64>, String> {
     DefaultSettingsBuilder::<f64>::default()
         .verbose(std::env::var_os("NSE_SDP_VERBOSE").is_some())
         .max_iter(200)
@@ -134,7 +136,7 @@ extern "C" {
 /// One OpenBLAS thread, unless `OPENBLAS_NUM_THREADS` says otherwise. Clarabel's BLAS calls
 /// here are on the clique blocks (at most 41×41 at N = 10), far too small to gain from threads,
 /// and idle OpenBLAS threads spin in `sched_yield`, taking a core from faer's factorisation.
-fn single_threaded_blas() {
+pub(crate) fn single_threaded_blas() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         if std::env::var_os("OPENBLAS_NUM_THREADS").is_none() {
@@ -147,6 +149,9 @@ fn single_threaded_blas() {
 
 /// Solves the feasibility SDP at rate γ. `Err` only when the problem could not be set up.
 pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutcome, CertifyError> {
+    if cp.structure() == WStructure::Block {
+        return super::block::solve(cp, gamma, depth);
+    }
     single_threaded_blas();
     let nvar = cp.num_vars();
     let blocks = cp.blocks();
@@ -211,7 +216,7 @@ pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutco
     })
 }
 
-fn status_of(s: SolverStatus) -> super::SolverStatus {
+pub(crate) fn status_of(s: SolverStatus) -> super::SolverStatus {
     use super::SolverStatus as S;
     match s {
         SolverStatus::Solved => S::Solved,

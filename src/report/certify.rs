@@ -46,6 +46,12 @@ pub fn render_certify(r: &CertifyReport) -> String {
         }
         _ => {
             let _ = writeln!(out, "  NOT VERIFIED ({scope}): no rate could be certified");
+            if r.structure == crate::certify::lmi::WStructure::Block {
+                let _ = writeln!(
+                    out,
+                    "  note: the block certificate (W fixed up to P_0 and one scale per block) is weaker than the star LMI, most where beta is small against alpha; --structure star may certify this, at minutes and gigabytes from N = 12 on (proofs/certify.md §9)"
+                );
+            }
         }
     }
     let _ = writeln!(out, "  covers: {}", r.covers);

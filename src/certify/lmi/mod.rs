@@ -31,7 +31,10 @@ pub(crate) use terms::{
 /// Which entries of W are free. `Star` (the default) couples ε_x with every block ỹ_·j and
 /// each block with itself, never two blocks with each other: the LMI then has a chordal
 /// sparsity pattern (cliques {ε_x, w, ỹ_·j, e_·j, e_x,j}) that Clarabel decomposes.
-/// `Full` is a dense W, affordable for N ≤ 4.
+/// `Full` is a dense W, affordable for N ≤ 4. `Block` (continuous mode, [`super::block`]) is a
+/// W of the star pattern fixed up to N + N(N + 1)/2 numbers (block diagonal in the coordinates
+/// ȳ_·j = ỹ_·j − 1 ε_x,j, with the shapes of Lemma 1): its SDP has one cone of size 2N.
+/// `Auto` is resolved by [`WStructure::resolve`] before any problem is built.
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, clap::ValueEnum, schemars::JsonSchema,
 )]
@@ -39,6 +42,8 @@ pub(crate) use terms::{
 pub enum WStructure {
     Star,
     Full,
+    Block,
+    Auto,
 }
 
 impl WStructure {
@@ -46,6 +51,23 @@ impl WStructure {
         match self {
             WStructure::Star => "star",
             WStructure::Full => "full",
+            WStructure::Block => "block",
+            WStructure::Auto => "auto",
+        }
+    }
+
+    /// From this many players on, `Auto` is `Block` in continuous mode: the star LMI at N = 20
+    /// took 380 s and 8.4 GB where the block certificate took 12 s and 0.13 GB
+    /// (proofs/certify.md §9), and at N = 10 the star one takes 17 s.
+    pub const BLOCK_FROM: usize = 12;
+
+    /// `Auto` made concrete: `Block` for the continuous mode (the only one it covers) with
+    /// N ≥ [`WStructure::BLOCK_FROM`], else `Star`; every other structure is kept.
+    pub fn resolve(self, n: usize, continuous: bool) -> Self {
+        match self {
+            WStructure::Auto if continuous && n >= Self::BLOCK_FROM => WStructure::Block,
+            WStructure::Auto => WStructure::Star,
+            other => other,
         }
     }
 }
@@ -149,6 +171,8 @@ pub struct Variables {
     pub nz: usize,
     pub n: usize,
     pub event: bool,
+    /// Which W this is (its free entries: `Block` has the star pattern).
+    pub structure: WStructure,
     /// (p, q), p ≤ q.
     pub w_pairs: Vec<(usize, usize)>,
     /// w_index[p][q] for p ≤ q (and mirrored), `usize::MAX` when the entry is fixed at 0.
@@ -163,10 +187,13 @@ impl Variables {
         let n = layout.n;
         let free = |p: usize, q: usize| match structure {
             WStructure::Full => true,
-            WStructure::Star => match (layout.z_block(p), layout.z_block(q)) {
-                (Some(a), Some(b)) => a == b,
-                _ => true,
-            },
+            // (`Auto` is resolved before; if not, it is the star pattern)
+            WStructure::Star | WStructure::Block | WStructure::Auto => {
+                match (layout.z_block(p), layout.z_block(q)) {
+                    (Some(a), Some(b)) => a == b,
+                    _ => true,
+                }
+            }
         };
         let FreeEntries {
             pairs: w_pairs,
@@ -177,6 +204,7 @@ impl Variables {
             nz,
             n,
             event: layout.event,
+            structure,
             w_pairs,
             w_index,
             w_rows,

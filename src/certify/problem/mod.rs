@@ -153,6 +153,14 @@ impl CertProblem {
         }
     }
 
+    /// The pattern of the Lyapunov matrix.
+    pub fn structure(&self) -> WStructure {
+        match &self.lmi {
+            LmiKind::Continuous { vars, .. } => vars.structure,
+            LmiKind::Sampled(s) => s.structure,
+        }
+    }
+
     /// The check period h (sampled LMIs).
     pub fn check_period(&self) -> Option<f64> {
         match &self.lmi {

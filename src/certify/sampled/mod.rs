@@ -154,10 +154,14 @@ impl SampledVariables {
             // the hub is ε_x; e_x,j joins block j (it drives only ỹ_·j), which keeps the cliques
             // of every block at 4N + 1 as in the continuous event LMI (and lost nothing on the
             // example against e_x in the hub, proofs/certify.md §8.6)
-            WStructure::Star => match (lay.star_block(p), lay.star_block(q)) {
-                (Some(a), Some(b)) => a == b,
-                _ => true,
-            },
+            // (`Block` has no SDP of its own for the sampled loop: `certify` refuses it there;
+            // `Auto` is resolved before)
+            WStructure::Star | WStructure::Block | WStructure::Auto => {
+                match (lay.star_block(p), lay.star_block(q)) {
+                    (Some(a), Some(b)) => a == b,
+                    _ => true,
+                }
+            }
         };
         let FreeEntries { pairs, index, rows } = FreeEntries::new(d, free);
         Self {
@@ -257,6 +261,8 @@ pub struct SampledLmi {
     /// The check period h.
     pub h: f64,
     pub law: SampledLaw,
+    /// The pattern asked for.
+    pub structure: WStructure,
 }
 
 impl SampledLmi {
@@ -266,6 +272,7 @@ impl SampledLmi {
             vars: SampledVariables::new(lay, structure, law.is_event(), segments),
             h,
             law,
+            structure,
         }
     }
 

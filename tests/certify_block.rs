@@ -1,0 +1,243 @@
+//! `certify --structure block` (issue #14, proofs/certify.md §9): the continuous-mode
+//! certificate whose SDP has one 2N × 2N cone. The tests that solve SDPs need `--features sdp`.
+
+#![cfg(feature = "sdp")]
+
+use nalgebra::{DMatrix, DVector};
+use nse_check::audit::certify::{certify, CertifyOptions};
+use nse_check::certify::linear::{lq_equilibrium, simulate_continuous};
+use nse_check::certify::lmi::{LqSystem, WStructure};
+use nse_check::certify::{best_rate, CertProblem, CertifyMode};
+use nse_check::game::{CostModel, Game, LinearQuadratic};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::process::Command;
+
+fn lq_game(m: &DMatrix<f64>, b: &DVector<f64>, lower: f64, upper: f64) -> Game {
+    let n = m.nrows();
+    Game {
+        lower: DVector::from_element(n, lower),
+        upper: DVector::from_element(n, upper),
+        cost: CostModel::LinearQuadratic(LinearQuadratic {
+            matrix: m.clone(),
+            offset: b.clone(),
+        }),
+    }
+}
+
+/// A game file: N players, M = diag(1 + U(0, 0.5)) + symmetric U(−1, 1)·0.3/√N, a ring with
+/// random chords (probability 2/N), boxes [−10, 10].
+fn game_file(n: usize, seed: u64, alpha: f64, beta: f64) -> String {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    let mut m = DMatrix::<f64>::zeros(n, n);
+    for i in 0..n {
+        for j in i + 1..n {
+            let v = (2.0 * r.random::<f64>() - 1.0) * 0.3 / (n as f64).sqrt();
+            m[(i, j)] = v;
+            m[(j, i)] = v;
+        }
+        m[(i, i)] = 1.0 + 0.5 * r.random::<f64>();
+    }
+    let mut edges: Vec<(usize, usize)> = (0..n).map(|i| (i + 1, (i + 1) % n + 1)).collect();
+    for i in 0..n {
+        for j in 0..n {
+            if i != j && !edges.contains(&(i + 1, j + 1)) && r.random::<f64>() < 2.0 / n as f64 {
+                edges.push((i + 1, j + 1));
+            }
+        }
+    }
+    let row = |v: &[f64]| {
+        format!(
+            "[{}]",
+            v.iter()
+                .map(|x| format!("{x:?}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    let offset: Vec<f64> = (0..n).map(|_| 2.0 * r.random::<f64>() - 1.0).collect();
+    let x0: Vec<f64> = (0..n).map(|_| 10.0 * r.random::<f64>() - 5.0).collect();
+    format!(
+        "[game]\nlower = -10.0\nupper = 10.0\n[game.cost]\nmodel = \"linear_quadratic\"\n\
+         matrix = [{}]\noffset = {}\n[graph]\nedges = [{}]\n\
+         [algorithm]\nalpha = {alpha}\nbeta = {beta}\nsigma = \"0.1/d_in\"\neta = 1.0\n\
+         kappa = 1.1\nc = 1.0\na = 0.1\n[simulation]\nx0 = {}\nhorizon = 20.0\nruns = 2\nseed = 1\n",
+        m.row_iter()
+            .map(|r| row(&r.iter().copied().collect::<Vec<_>>()))
+            .collect::<Vec<_>>()
+            .join(", "),
+        row(&offset),
+        edges
+            .iter()
+            .map(|(a, b)| format!("[{a}, {b}]"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        row(&x0),
+    )
+}
+
+/// Soundness on 32 random games with 2 to 8 players (digraphs of every shape from
+/// `nse_check::testing`): a verified block rate never exceeds the rate of the slope-0 and
+/// slope-1 linear loops (an upper bound of any certificate), never exceeds the star
+/// certificate's rate (the block W is a star-pattern W; checked where the star LMI is cheap),
+/// and RK4 trajectories of the continuous-mode algorithm stay under the certified envelope
+/// ‖z(t)‖ ≤ √(‖W‖/λ_min(W)) ‖z(0)‖ e^{−γt}.
+#[test]
+fn block_certificates_are_sound_on_random_games() {
+    use proptest::strategy::{Strategy, ValueTree};
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+    let mut rng = ChaCha8Rng::seed_from_u64(14);
+    let mut runner = TestRunner::new_with_rng(
+        Config::default(),
+        TestRng::from_seed(RngAlgorithm::ChaCha, &[14; 32]),
+    );
+    let k_delta = |n: usize| vec![1.0; n];
+    let (mut verified, mut compared) = (0, 0);
+    for case in 0..32 {
+        let n = 2 + case % 7;
+        let m = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                0.8 + rng.random::<f64>()
+            } else {
+                (rng.random::<f64>() - 0.5) / n as f64
+            }
+        });
+        let target = DVector::from_fn(n, |_, _| -2.0 + 14.0 * rng.random::<f64>());
+        let b = -(&m * &target);
+        let alpha = 0.05 + 0.3 * rng.random::<f64>();
+        let beta = 2.0 + 30.0 * rng.random::<f64>();
+        let g = nse_check::testing::strongly_connected_digraphs(n..=n)
+            .new_tree(&mut runner)
+            .expect("a digraph")
+            .current();
+        let sys = LqSystem::new(m.clone(), &g, alpha, beta);
+        let cp = CertProblem::new(sys.clone(), WStructure::Block, None, 10.0, k_delta(n));
+        let r = best_rate(&cp, 6).unwrap();
+        let Some(rate) = r.rate else { continue };
+        verified += 1;
+        let ub = cp.rate_upper_bound();
+        assert!(
+            rate <= ub,
+            "case {case}: block rate {rate} > linear loops' {ub}"
+        );
+        if n <= 4 {
+            let star = CertProblem::new(sys.clone(), WStructure::Star, None, 10.0, k_delta(n));
+            let s = best_rate(&star, 8).unwrap().rate.unwrap_or(0.0);
+            // both searches stop within ub/2^steps of the boundary their solver sees
+            assert!(
+                rate <= s + ub / 64.0,
+                "case {case}: block {rate} > star {s}"
+            );
+            compared += 1;
+        }
+        let ev = r.evidence.unwrap();
+        let envelope = (ev.lambda_max_w_bound / ev.w_margin_proved).sqrt();
+        let game = lq_game(&m, &b, 0.0, 10.0);
+        let (x_star, _) = lq_equilibrium(&game, &m, &b).unwrap();
+        for _ in 0..2 {
+            let x0: Vec<f64> = (0..n).map(|_| 10.0 * rng.random::<f64>()).collect();
+            let y0: Vec<Vec<f64>> = (0..n)
+                .map(|_| (0..n).map(|_| -5.0 + 20.0 * rng.random::<f64>()).collect())
+                .collect();
+            let horizon = (10.0 / rate).min(300.0);
+            let traj = simulate_continuous(&game, &sys, &b, &x_star, &x0, &y0, horizon, 0.01);
+            let z0 = traj[0].1;
+            for &(t, e) in &traj {
+                let bound = envelope * z0 * (-rate * t).exp() * (1.0 + 1e-6) + 1e-9 * z0;
+                assert!(e <= bound, "case {case}: ‖z({t})‖ = {e} > envelope {bound}");
+            }
+        }
+    }
+    assert!(verified >= 16, "only {verified} of 32 cases certified");
+    assert!(
+        compared >= 4,
+        "only {compared} cases compared with the star LMI"
+    );
+}
+
+/// `certify --mode continuous` on 20 players picks the block certificate by itself (`auto`):
+/// verified, below the linearised rate, and not far from it (0.0895 against 0.1203 when this
+/// test was written, where the star LMI needs 380 s and 8.4 GB, proofs/certify.md §9).
+#[test]
+fn twenty_players_are_certified_by_the_block_certificate() {
+    let p = nse_check::config::Problem::from_toml_str(&game_file(20, 1, 0.14, 50.0)).unwrap();
+    let opts = CertifyOptions {
+        mode: CertifyMode::Continuous,
+        ..Default::default()
+    };
+    assert_eq!(opts.structure, WStructure::Auto);
+    let r = certify(&p, &opts).unwrap();
+    assert_eq!(r.structure, WStructure::Block);
+    assert!(r.verified, "{:?}", r.rate_result.evidence);
+    let rate = r.rate.unwrap();
+    let lin = r.comparison.linearised_rate.unwrap();
+    assert!(rate <= lin * (1.0 + 1e-9), "rate {rate} > linearised {lin}");
+    assert!(rate >= 0.5 * lin, "rate {rate} against linearised {lin}");
+    let text = nse_check::report::render_certify(&r);
+    assert!(text.contains("W structure block"), "{text}");
+    assert_eq!(r.exit_code(), 0);
+}
+
+/// The block certificate covers the continuous mode only: asked for another mode, `certify`
+/// says so in one line and exits 2; `auto` there is the star LMI.
+#[test]
+fn block_structure_outside_the_continuous_mode_is_refused() {
+    let out = Command::new(env!("CARGO_BIN_EXE_nse-check"))
+        .args([
+            "certify",
+            "examples/spectrum_access.toml",
+            "--structure",
+            "block",
+            "--mode",
+            "periodic",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("--structure block") && err.contains("continuous"),
+        "{err}"
+    );
+    assert!(out.stdout.is_empty());
+    assert_eq!(
+        WStructure::Auto.resolve(20, false),
+        WStructure::Star,
+        "auto outside the continuous mode"
+    );
+    assert_eq!(WStructure::Auto.resolve(11, true), WStructure::Star);
+    assert_eq!(WStructure::Auto.resolve(12, true), WStructure::Block);
+}
+
+/// Where the block certificate proves nothing (the example's α = 0.14, β = 1.5, which the star
+/// LMI certifies at 0.0374), the report says that the star LMI may, and exits 1.
+#[test]
+fn a_failed_block_certificate_points_to_the_star_lmi() {
+    let run = |structure: &str| {
+        Command::new(env!("CARGO_BIN_EXE_nse-check"))
+            .args([
+                "certify",
+                "examples/spectrum_access.toml",
+                "--mode",
+                "continuous",
+                "--structure",
+                structure,
+            ])
+            .output()
+            .unwrap()
+    };
+    let block = run("block");
+    assert_eq!(block.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&block.stdout);
+    assert!(text.contains("NOT VERIFIED"), "{text}");
+    assert!(text.contains("--structure star may certify this"), "{text}");
+    let star = run("star");
+    assert_eq!(star.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&star.stdout);
+    assert!(text.contains("VERIFIED (continuous"), "{text}");
+    assert!(
+        !text.contains("--structure star may certify this"),
+        "{text}"
+    );
+}
