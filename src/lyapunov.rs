@@ -190,11 +190,37 @@ fn summarise_block_dense(
     })
 }
 
-/// P_j with Q_j = I for a large block: Bartels–Stewart on the same Schur form as
-/// [`solve_lyapunov`], the products in faer. `None` when the Schur form fails or the equation is
-/// singular (the caller then reports which).
+/// From this block size on, P_j is first solved through faer's eigendecomposition
+/// ([`dense::lyapunov_by_eigenvectors`]: its multishift QR with aggressive early deflation, where
+/// nalgebra's double-shift QR is the cost of `bounds` at N ≥ 200), and kept when its normwise
+/// backward error is below [`EIGENVECTOR_RESIDUAL_MAX`]; otherwise (an ill-conditioned
+/// eigenvector basis) Bartels–Stewart on nalgebra's Schur form, as below this size.
+const EIGENVECTORS_MIN: usize = 128;
+
+/// The largest normwise backward error of the eigenvector solve that is kept (Bartels–Stewart's
+/// is a few 1e-16; the eigenvector solve's grows with the condition of V).
+const EIGENVECTOR_RESIDUAL_MAX: f64 = 1e-13;
+
+/// P_j with Q_j = I for a large block: through the eigenvectors (N ≥ [`EIGENVECTORS_MIN`], when
+/// accurate), else Bartels–Stewart on the same Schur form as [`solve_lyapunov`], the products in
+/// faer. `None` when the Schur form fails or the equation is singular (the caller then reports
+/// which).
 fn lyap_block_dense(h: &DMatrix<f64>) -> Option<BlockResult> {
     let n = h.nrows();
+    if n >= EIGENVECTORS_MIN {
+        let hf = dense::to_faer(h);
+        if let Some((x, real_parts)) = dense::lyapunov_by_eigenvectors(hf.as_ref()) {
+            let min_re = real_parts.into_iter().fold(f64::INFINITY, f64::min);
+            let eye = faer::Mat::<f64>::identity(n, n);
+            if let Some(result) =
+                summarise_block_dense(&hf, &x, None, Some(eye.as_ref()), Some(min_re))
+            {
+                if result.residual <= EIGENVECTOR_RESIDUAL_MAX {
+                    return Some(result);
+                }
+            }
+        }
+    }
     let (u, t) = real_schur(h)?;
     let blocks = diagonal_blocks(&t)?;
     let uf = dense::to_faer(&u);
@@ -467,6 +493,62 @@ mod tests {
         let c = DMatrix::from_element(1, 1, 1.0);
         let (x, _) = solve_lyapunov(&a, &c).unwrap();
         assert!((x[(0, 0)] - 1.0 / 6.0).abs() < 1e-15);
+    }
+
+    /// The backward error ‖HᵀX + XH − I‖_F / (2‖H‖_F‖X‖_F + ‖I‖_F) of a candidate P.
+    fn backward_error(h: &DMatrix<f64>, x: &DMatrix<f64>) -> f64 {
+        let n = h.nrows();
+        let eye = DMatrix::<f64>::identity(n, n);
+        (h.transpose() * x + x * h - &eye).norm() / (2.0 * h.norm() * x.norm() + eye.norm())
+    }
+
+    #[test]
+    fn the_eigenvector_path_agrees_with_bartels_stewart_and_falls_back_when_ill_conditioned() {
+        let n = EIGENVECTORS_MIN + 8;
+        // a ring plus chords: a well-conditioned eigenvector basis
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        for i in 0..n {
+            a[((i + 1) % n, i)] = 1.0;
+            a[((i * 7 + 3) % n, i)] += 0.5 + (i as f64 * 0.37).sin().abs();
+        }
+        for i in 0..n {
+            a[(i, i)] = 0.0;
+        }
+        let g = Digraph::from_adjacency(a).unwrap();
+        let h = g.estimate_block(3);
+        let (x, re) = dense::lyapunov_by_eigenvectors(dense::to_faer(&h).as_ref()).unwrap();
+        let x = dense::to_nalgebra(x.as_ref());
+        let eye = DMatrix::<f64>::identity(n, n);
+        let (p, eig) = solve_lyapunov(&h, &eye).unwrap();
+        assert!(backward_error(&h, &x) < EIGENVECTOR_RESIDUAL_MAX);
+        assert!((&x - &p).norm() <= 1e-10 * p.norm());
+        let min = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!((min(&re) - min(&eig)).abs() <= 1e-10 * min(&eig).abs());
+        let block = lyap_block_dense(&h).unwrap();
+        assert!(
+            (&block.p - &x).norm() == 0.0,
+            "the eigenvector solution is the one kept"
+        );
+        // a path heard strongly one way and weakly back: H is close to a Jordan block, its
+        // eigenvectors nearly parallel, and the eigenvector solve loses all accuracy; the
+        // block falls back to Bartels–Stewart
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        for i in 0..n - 1 {
+            a[(i + 1, i)] = 1.0;
+            a[(i, i + 1)] = 1e-3;
+        }
+        let g = Digraph::from_adjacency(a).unwrap();
+        let h = g.estimate_block(0);
+        let fast = dense::lyapunov_by_eigenvectors(dense::to_faer(&h).as_ref())
+            .map(|(x, _)| backward_error(&h, &dense::to_nalgebra(x.as_ref())));
+        assert!(
+            fast.is_none_or(|r| r > EIGENVECTOR_RESIDUAL_MAX),
+            "the eigenvector path was accurate here ({fast:?}): not a test of the fallback"
+        );
+        let block = lyap_block_dense(&h).unwrap();
+        let (p, _) = solve_lyapunov(&h, &eye).unwrap();
+        assert!(block.residual < 1e-14, "residual {}", block.residual);
+        assert!((&block.p - &p).norm() <= 1e-12 * p.norm());
     }
 
     #[test]

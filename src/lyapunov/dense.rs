@@ -4,7 +4,9 @@
 //! (one copy each way).
 //!
 //! The Schur form stays nalgebra's: faer 0.21 keeps its real Schur form private (only
-//! eigenvalues and eigenvectors are public). Tried and rejected: a Newton iteration for the matrix
+//! eigenvalues and eigenvectors are public). From `EIGENVECTORS_MIN` players on the Lyapunov
+//! equation is solved through faer's eigenvectors instead ([`lyapunov_by_eigenvectors`]),
+//! with Bartels–Stewart as the fallback when the residual shows an ill-conditioned V. Tried and rejected: a Newton iteration for the matrix
 //! sign function (LU inversions and products only), which on a random N = 200 problem
 //! (min Re λ(H_j) ≈ 9e-4, ‖P_j‖ ≈ 1e3) was slower than Bartels–Stewart with a residual 40 times
 //! larger (2.5e-14 against 6.4e-16; λ_min(Q) off by 9e-10 instead of 6e-11); and faer's
@@ -112,4 +114,128 @@ pub fn spectral_norm(m: MatRef<'_, f64>) -> Option<f64> {
     let (d, e) = tridiagonal(gram.as_ref());
     let top = tridiagonal_eigenvalue(&d, &e, d.len() - 1)?;
     Some(top.max(0.0).sqrt())
+}
+
+/// Aᵀ X + X A = I for a diagonalisable A by its real eigendecomposition A V = V D (faer's
+/// multishift QR with aggressive early deflation, then the eigenvectors; D real block diagonal
+/// with 1×1 blocks λ and 2×2 blocks [[a, b], [−b, a]] for a ± ib, V's two columns the real and
+/// imaginary parts): with X = V⁻ᵀ Y V⁻¹, Dᵀ Y + Y D = Vᵀ V decouples into 1×1 to 2×2 Sylvester
+/// equations, one per pair of blocks. Returns X (symmetrised) and the real parts of the
+/// eigenvalues. The accuracy depends on the conditioning of V, so the caller checks the residual
+/// and falls back to Bartels–Stewart ([`super::solve_lyapunov`]); `None` when faer fails or a
+/// small equation is singular.
+pub fn lyapunov_by_eigenvectors(a: MatRef<'_, f64>) -> Option<(Mat<f64>, Vec<f64>)> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::evd::{self, ComputeEigenvectors};
+    use faer::linalg::solvers::SolveCore;
+    let n = a.nrows();
+    let mut v = Mat::<f64>::zeros(n, n);
+    let mut re = faer::diag::Diag::<f64>::zeros(n);
+    let mut im = faer::diag::Diag::<f64>::zeros(n);
+    let scratch = evd::evd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::No,
+        ComputeEigenvectors::Yes,
+        Par::Seq,
+        Default::default(),
+    );
+    let mut buf = MemBuffer::new(scratch);
+    evd::evd_real(
+        a,
+        re.as_mut(),
+        im.as_mut(),
+        None,
+        Some(v.as_mut()),
+        Par::Seq,
+        MemStack::new(&mut buf),
+        Default::default(),
+    )
+    .ok()?;
+    // (start, size) of D's blocks
+    let mut blocks = Vec::new();
+    let mut k = 0;
+    while k < n {
+        let size = if im[k] == 0.0 { 1 } else { 2 };
+        if k + size > n {
+            return None;
+        }
+        blocks.push((k, size));
+        k += size;
+    }
+    let d_block = |s: usize, size: usize| -> [[f64; 2]; 2] {
+        if size == 1 {
+            [[re[s], 0.0], [0.0, 0.0]]
+        } else {
+            [[re[s], im[s]], [-im[s], re[s]]]
+        }
+    };
+    let g = mul(v.transpose(), v.as_ref());
+    let mut y = Mat::<f64>::zeros(n, n);
+    for &(ks, ka) in &blocks {
+        let dk = d_block(ks, ka);
+        for &(ls, lb) in &blocks {
+            let dl = d_block(ls, lb);
+            // D_kᵀ Y_kl + Y_kl D_l = G_kl, as a Kronecker system of size ka·lb ≤ 4
+            let m = ka * lb;
+            let mut sys = [[0.0f64; 5]; 4];
+            for i in 0..ka {
+                for j in 0..lb {
+                    let row = i * lb + j;
+                    sys[row][4] = g[(ks + i, ls + j)];
+                    for p in 0..ka {
+                        sys[row][p * lb + j] += dk[p][i];
+                    }
+                    for q in 0..lb {
+                        sys[row][i * lb + q] += dl[q][j];
+                    }
+                }
+            }
+            let x = solve_small(&mut sys, m)?;
+            for i in 0..ka {
+                for j in 0..lb {
+                    y[(ks + i, ls + j)] = x[i * lb + j];
+                }
+            }
+        }
+    }
+    // X = V⁻ᵀ Y V⁻¹: Z = V⁻ᵀ Y, then Xᵀ = V⁻ᵀ Zᵀ
+    let lu = v.partial_piv_lu();
+    let mut z = y;
+    lu.solve_transpose_in_place_with_conj(faer::Conj::No, z.as_mut());
+    let mut xt = z.transpose().to_owned();
+    lu.solve_transpose_in_place_with_conj(faer::Conj::No, xt.as_mut());
+    let x = Mat::from_fn(n, n, |i, k| 0.5 * (xt[(i, k)] + xt[(k, i)]));
+    if !(0..n).all(|k| x.col(k).iter().all(|v| v.is_finite())) {
+        return None;
+    }
+    Some((x, (0..n).map(|i| re[i]).collect()))
+}
+
+/// Gaussian elimination with partial pivoting on an m×m system (m ≤ 4), right side in column 4.
+fn solve_small(sys: &mut [[f64; 5]; 4], m: usize) -> Option<[f64; 4]> {
+    for c in 0..m {
+        let piv = (c..m).max_by(|&a, &b| sys[a][c].abs().total_cmp(&sys[b][c].abs()))?;
+        sys.swap(c, piv);
+        if sys[c][c] == 0.0 {
+            return None;
+        }
+        for r in c + 1..m {
+            let f = sys[r][c] / sys[c][c];
+            for cc in c..5 {
+                sys[r][cc] -= f * sys[c][cc];
+            }
+        }
+    }
+    let mut x = [0.0f64; 4];
+    for c in (0..m).rev() {
+        let mut s = sys[c][4];
+        for cc in c + 1..m {
+            s -= sys[c][cc] * x[cc];
+        }
+        x[c] = s / sys[c][c];
+        if !x[c].is_finite() {
+            return None;
+        }
+    }
+    Some(x)
 }
