@@ -60,7 +60,50 @@ fn generated(n: usize, sigma: &str) -> Problem {
     Problem::from_toml_str(&text).expect("generated game is valid")
 }
 
+/// N players for the block certificate (proofs/certify.md §9): M_ii = 1 + (i mod 3)/4, M_ij =
+/// M_ji = 0.3 sin(10(i + j))/√N, the ring and chords of [`generated`], α = 0.14, β = 50.
+fn block_game(n: usize) -> Problem {
+    let m: Vec<String> = (0..n)
+        .map(|i| {
+            let row: Vec<String> = (0..n)
+                .map(|j| {
+                    let v = if i == j {
+                        1.0 + 0.25 * (i % 3) as f64
+                    } else {
+                        0.3 * ((10 * (i + j)) as f64).sin() / (n as f64).sqrt()
+                    };
+                    format!("{v}")
+                })
+                .collect();
+            format!("[{}]", row.join(", "))
+        })
+        .collect();
+    let b: Vec<String> = (0..n).map(|i| format!("{}", (i as f64).cos())).collect();
+    let mut edges: Vec<String> = (0..n)
+        .map(|i| format!("[{}, {}]", i + 1, (i + 1) % n + 1))
+        .collect();
+    for i in (0..n).step_by(2) {
+        edges.push(format!("[{}, {}]", (i + 2) % n + 1, i + 1));
+    }
+    let text = format!(
+        "[game]\nlower = -10.0\nupper = 10.0\n[game.cost]\nmodel = \"linear_quadratic\"\nmatrix = [{}]\noffset = [{}]\n[graph]\nedges = [{}]\n[algorithm]\nalpha = 0.14\nbeta = 50.0\nsigma = 0.01\neta = 1.0\nkappa = 1.1\nc = 1.0\na = 0.1\n",
+        m.join(", "),
+        b.join(", "),
+        edges.join(", "),
+    );
+    Problem::from_toml_str(&text).expect("generated game is valid")
+}
+
 fn cert(p: &Problem, mode: CertifyMode, sigma_scale: f64) -> CertProblem {
+    cert_with(p, mode, sigma_scale, WStructure::Star)
+}
+
+fn cert_with(
+    p: &Problem,
+    mode: CertifyMode,
+    sigma_scale: f64,
+    structure: WStructure,
+) -> CertProblem {
     let (m, _) = p.game.cost.affine().expect("LQ");
     let alg = &p.algorithm;
     let sys = LqSystem::new(m, &p.network, alg.alpha, alg.beta);
@@ -71,7 +114,7 @@ fn cert(p: &Problem, mode: CertifyMode, sigma_scale: f64) -> CertProblem {
         .collect();
     let sigma =
         (mode == CertifyMode::Event).then(|| alg.sigma.iter().map(|s| s * sigma_scale).collect());
-    CertProblem::new(sys, WStructure::Star, sigma, alg.eta, k)
+    CertProblem::new(sys, structure, sigma, alg.eta, k)
 }
 
 fn benches(c: &mut Criterion) {
@@ -127,6 +170,22 @@ fn benches(c: &mut Criterion) {
     g.bench_function("n10_continuous", |b| {
         b.iter(|| best_rate(&n10c, STEPS).expect("solve"))
     });
+    // the block certificate (§9): N = 10 and 20 (the star LMI at N = 20: 380 s, 8.4 GB)
+    for n in [10, 20] {
+        let blk = cert_with(
+            &block_game(n),
+            CertifyMode::Continuous,
+            1.0,
+            WStructure::Block,
+        );
+        g.bench_function(format!("n{n}_continuous_block"), |b| {
+            b.iter(|| {
+                let r = best_rate(&blk, STEPS).expect("solve");
+                assert!(r.rate.is_some(), "N = {n}: not certified");
+                r
+            })
+        });
+    }
     if std::env::var_os("NSE_BENCH_N10_EVENT").is_none() {
         g.finish();
         return;

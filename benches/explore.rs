@@ -1,7 +1,10 @@
 //! `tune` and `robust --failures 1` on `examples/spectrum_access.toml` (targets: each under
 //! 60 s in release). `tune` twice: on the example as shipped (checks every 0.025, which the
 //! theorem certifies nowhere, so the search ends without audits) and checked every 2e-5 over a
-//! horizon of 0.05 (certified points, each audited and simulated with 4 runs).
+//! horizon of 0.05 (certified points, each audited and simulated with 4 runs); and, in a build
+//! with `--features sdp`, `tune_example_auto`: the command as a user runs it
+//! (`nse-check tune examples/spectrum_access.toml`: `--certificate auto`, 4 runs), where the LMI
+//! certifies points at the file's check period.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nse_check::audit::explore::robust::{robust, RobustOptions};
@@ -45,6 +48,22 @@ fn explore(c: &mut Criterion) {
         };
         g.bench_function(name, |b| {
             b.iter(|| black_box(tune(&text, &sets, &p, &options).unwrap()))
+        });
+    }
+    if cfg!(feature = "sdp") {
+        let (text, sets, p, limits) = setup(&[]);
+        let options = TuneOptions {
+            min_rate: None,
+            certificate: CertificateChoice::for_this_build(),
+            runs: 4,
+            limits,
+        };
+        g.bench_function("tune_example_auto", |b| {
+            b.iter(|| {
+                let r = tune(&text, &sets, &p, &options).unwrap();
+                assert!(r.certified);
+                black_box(r)
+            })
         });
     }
     let (text, sets, p, limits) = setup(&[]);

@@ -330,7 +330,10 @@ fn tune_on_the_example_returns_a_certified_configuration_that_bounds_holds_on() 
 #[test]
 fn tune_on_the_example_as_shipped_is_certified_by_the_lmi_at_its_check_period() {
     // --certificate auto is the default of this build
-    let (code, r) = json(&["tune", EX, "--json", "--runs", "1"]);
+    let dir = tempfile::tempdir().unwrap();
+    let written = dir.path().join("tuned.toml");
+    let written_s = written.to_str().unwrap();
+    let (code, r) = json(&["tune", EX, "--json", "--runs", "1", "--write", written_s]);
     assert_eq!(code, 0, "{r}");
     assert_eq!(r["certified"], true);
     assert_eq!(r["certificate"], "lmi");
@@ -356,6 +359,33 @@ fn tune_on_the_example_as_shipped_is_certified_by_the_lmi_at_its_check_period() 
         .collect();
     let file = [0.4, 0.4, 0.4, 0.8, 0.8];
     assert!(sigma.iter().zip(file).all(|(s, f)| *s < f), "{sigma:?}");
+    // and tune says so about the file as written, with certify's own numbers
+    let fc = &r["file_certify"];
+    assert_eq!(fc["verified"], false, "{fc}");
+    assert_eq!(fc["check_period"], 0.025, "{fc}");
+    let s_max = fc["sigma_scale_max"].as_f64().unwrap();
+    assert!(s_max > 0.07 && s_max < 0.1, "{fc}");
+    // the file tune wrote is certified by certify itself at its check period, at the σ_i
+    // tune reports
+    let (code, c) = json(&[
+        "certify",
+        written_s,
+        "--mode",
+        "event",
+        "--no-period-search",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{c}");
+    assert_eq!(c["verified"], true, "{c}");
+    assert_eq!(c["sampled"]["check_period"], 0.025, "{c}");
+    let certified: Vec<f64> = c["sigma"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(certified, sigma, "{c}");
+    assert!(c["sigma_scale_max"].as_f64().unwrap() >= 1.0, "{c}");
 }
 
 #[test]

@@ -185,6 +185,15 @@ pub fn render_tune(r: &TuneReport) -> String {
         opt(r.file.h_max),
         opt(r.file.communication_rate)
     );
+    if let Some(c) = &r.file_certify {
+        let _ = writeln!(
+            out,
+            "the file as written, by certify (event mode, checks every {}): {}; largest certified σ scale {}",
+            fmt_num(c.check_period),
+            if c.verified { "VERIFIED" } else { "NOT VERIFIED" },
+            opt(c.sigma_scale_max)
+        );
+    }
     let _ = writeln!(
         out,
         "searched {} (β, α, σ family) cells, audited {} points in full",

@@ -65,6 +65,17 @@ impl Certificate {
     }
 }
 
+/// The file as written, by `certify` in event mode at the check period (the LMI side of
+/// `tune`): its σ_i, α and β, exactly as `certify --mode event --no-period-search` would run.
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct FileCertificate {
+    /// The configured σ_i verified at γ = 0 (so some rate > 0 is certified).
+    pub verified: bool,
+    /// The largest verified scale s of the file's σ_i (`null`: none from 1e-4 on).
+    pub sigma_scale_max: Option<f64>,
+    pub check_period: f64,
+}
+
 /// The flags of `tune`.
 #[derive(Debug, Clone)]
 pub struct TuneOptions {
@@ -137,6 +148,9 @@ pub struct TuneReport {
     pub check_period_source: String,
     /// The file as written, audited the same way.
     pub file: Assessment,
+    /// The file as written, by `certify` (`null` with `--certificate theorem`, or when the
+    /// LMI search did not reach the file's own σ family at its β).
+    pub file_certify: Option<FileCertificate>,
     /// Points the fast search evaluated, and points audited in full.
     pub evaluated: usize,
     pub audited: usize,
@@ -334,6 +348,7 @@ pub fn tune(
         check_period: check.check_period,
         check_period_source: check.check_period_source.to_string(),
         file,
+        file_certify: None,
         evaluated: 0,
         audited: 0,
         reason: None,
@@ -367,7 +382,8 @@ pub fn tune(
     }
     if options.certificate != CertificateChoice::Theorem {
         match super::tune_lmi::search(text, sets, problem, &fams, options, check.check_period) {
-            Ok(found) => {
+            Ok((found, file_certify)) => {
+                report.file_certify = file_certify;
                 if found.is_empty() {
                     why.push("certify verified no point of its grid".into());
                 }

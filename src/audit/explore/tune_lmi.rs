@@ -6,7 +6,9 @@
 //! simulation as the theorem's points.
 
 use super::tune::TuneOptions;
-use super::tune::{lmi_point, set, Audited, Certificate, Family, ParetoPoint, TunedParameters};
+use super::tune::{
+    lmi_point, set, Audited, Certificate, Family, FileCertificate, ParetoPoint, TunedParameters,
+};
 use super::{assess, AssessOptions};
 use crate::audit::certify::{certify, CertifyOptions};
 use crate::certify::CertifyMode;
@@ -14,7 +16,9 @@ use crate::config::overrides::Override;
 use crate::config::{Problem, Workload};
 
 /// Points `certify` verifies on its small grid (errors of the whole search, such as a build
-/// without `sdp` or a game `certify` does not cover, are returned).
+/// without `sdp` or a game `certify` does not cover, are returned), and the file as written by
+/// `certify`: the scan of the family that reproduces the file's σ_i, at the file's β, is exactly
+/// that run.
 pub(super) fn search(
     text: &str,
     sets: &[Override],
@@ -22,7 +26,7 @@ pub(super) fn search(
     families: &[Family],
     options: &TuneOptions,
     check_period: f64,
-) -> Result<Vec<Audited>, crate::Error> {
+) -> Result<(Vec<Audited>, Option<FileCertificate>), crate::Error> {
     if !cfg!(feature = "sdp") {
         return Err(crate::certify::sdp_missing().into());
     }
@@ -53,6 +57,7 @@ pub(super) fn search(
         )
     };
     let mut out = Vec::new();
+    let mut file_certificate = None;
     let mut first_error = None;
     for beta in [problem.algorithm.beta, 2.0 * problem.algorithm.beta] {
         for f in families {
@@ -68,6 +73,21 @@ pub(super) fn search(
                     continue;
                 }
             };
+            // the scan's σ'_i are the file's up to the rounding of k0 = σ_max/w_max; a
+            // certificate for σ' ≥ σ is one for σ (the LMI is monotone in σ, proofs/certify.md
+            // §2), so only σ' ≥ σ counts as the file as written
+            let as_written = f
+                .sigma(k0, &d)
+                .iter()
+                .zip(&problem.algorithm.sigma)
+                .all(|(a, b)| a >= b && *a <= b * (1.0 + 1e-12));
+            if beta == problem.algorithm.beta && as_written && file_certificate.is_none() {
+                file_certificate = Some(FileCertificate {
+                    verified: scan.verified,
+                    sigma_scale_max: scan.sigma_scale_max,
+                    check_period,
+                });
+            }
             let Some(s) = scan.sigma_scale_max.filter(|s| *s > 0.0) else {
                 continue;
             };
@@ -114,6 +134,6 @@ pub(super) fn search(
     }
     match first_error {
         Some(e) if out.is_empty() => Err(e),
-        _ => Ok(out),
+        _ => Ok((out, file_certificate)),
     }
 }
