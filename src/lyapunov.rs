@@ -495,6 +495,19 @@ mod tests {
         assert!((x[(0, 0)] - 1.0 / 6.0).abs() < 1e-15);
     }
 
+    /// A ring plus weighted chords i → 7i + 3 (mod n) on n players.
+    fn ring_with_weighted_chords(n: usize) -> Digraph {
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        for i in 0..n {
+            a[((i + 1) % n, i)] = 1.0;
+            a[((i * 7 + 3) % n, i)] += 0.5 + (i as f64 * 0.37).sin().abs();
+        }
+        for i in 0..n {
+            a[(i, i)] = 0.0;
+        }
+        Digraph::from_adjacency(a).unwrap()
+    }
+
     /// The backward error ‖HᵀX + XH − I‖_F / (2‖H‖_F‖X‖_F + ‖I‖_F) of a candidate P.
     fn backward_error(h: &DMatrix<f64>, x: &DMatrix<f64>) -> f64 {
         let n = h.nrows();
@@ -506,15 +519,7 @@ mod tests {
     fn the_eigenvector_path_agrees_with_bartels_stewart_and_falls_back_when_ill_conditioned() {
         let n = EIGENVECTORS_MIN + 8;
         // a ring plus chords: a well-conditioned eigenvector basis
-        let mut a = DMatrix::<f64>::zeros(n, n);
-        for i in 0..n {
-            a[((i + 1) % n, i)] = 1.0;
-            a[((i * 7 + 3) % n, i)] += 0.5 + (i as f64 * 0.37).sin().abs();
-        }
-        for i in 0..n {
-            a[(i, i)] = 0.0;
-        }
-        let g = Digraph::from_adjacency(a).unwrap();
+        let g = ring_with_weighted_chords(n);
         let h = g.estimate_block(3);
         let (x, re) = dense::lyapunov_by_eigenvectors(dense::to_faer(&h).as_ref()).unwrap();
         let x = dense::to_nalgebra(x.as_ref());
@@ -556,15 +561,7 @@ mod tests {
         // a ring plus chords on DENSE_MIN + 8 players, both strategies: the faer/bisection
         // summary of every block equals the nalgebra one to rounding
         let n = DENSE_MIN + 8;
-        let mut a = DMatrix::<f64>::zeros(n, n);
-        for i in 0..n {
-            a[((i + 1) % n, i)] = 1.0;
-            a[((i * 7 + 3) % n, i)] += 0.5 + (i as f64 * 0.37).sin().abs();
-        }
-        for i in 0..n {
-            a[(i, i)] = 0.0;
-        }
-        let g = Digraph::from_adjacency(a).unwrap();
+        let g = ring_with_weighted_chords(n);
         let close = |x: f64, y: f64, what: &str, j: usize| {
             assert!(
                 (x - y).abs() <= 1e-10 * x.abs().max(y.abs()).max(1e-300),

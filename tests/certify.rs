@@ -5,8 +5,10 @@ use nse_check::certify::linear::{
     linear_rate, lq_equilibrium, simulate_continuous, spectral_abscissa,
 };
 use nse_check::certify::lmi::LqSystem;
-use nse_check::game::{CostModel, Game, LinearQuadratic};
 use nse_check::network::Digraph;
+
+mod common;
+use common::continuous::lq_game;
 
 /// A strongly connected digraph: the ring i hears i−1, plus i hears i+2 for even i.
 #[cfg_attr(not(feature = "sdp"), allow(dead_code))]
@@ -21,18 +23,6 @@ fn ring_with_chords(n: usize) -> Digraph {
         }
     });
     Digraph::from_adjacency(a).unwrap()
-}
-
-fn lq_game(m: &DMatrix<f64>, b: &DVector<f64>, lower: f64, upper: f64) -> Game {
-    let n = b.len();
-    Game {
-        lower: DVector::from_element(n, lower),
-        upper: DVector::from_element(n, upper),
-        cost: CostModel::LinearQuadratic(LinearQuadratic {
-            matrix: m.clone(),
-            offset: b.clone(),
-        }),
-    }
 }
 
 /// A game whose gradient play is strongly rotational: with α = β = 0.5 the linearised loop
@@ -81,6 +71,7 @@ fn spectral_abscissa_of_a_known_matrix() {
 #[cfg(feature = "sdp")]
 mod with_sdp {
     use super::*;
+    use crate::common::continuous::assert_under_envelope;
     use nse_check::audit::certify::{certify, CertifyOptions};
     use nse_check::certify::linear::observed_rate;
     use nse_check::certify::lmi::{ProjectionModel, WStructure};
@@ -377,19 +368,20 @@ mod with_sdp {
             let ev = r.evidence.unwrap();
             let envelope = (ev.lambda_max_w_bound / ev.w_margin_proved).sqrt();
             let (x_star, _) = lq_equilibrium(&game, &m, &b).unwrap();
-            for _ in 0..3 {
-                let x0: Vec<f64> = (0..n).map(|_| 10.0 * rng.random::<f64>()).collect();
-                let y0: Vec<Vec<f64>> = (0..n)
-                    .map(|_| (0..n).map(|_| -5.0 + 20.0 * rng.random::<f64>()).collect())
-                    .collect();
-                let horizon = (30.0 / rate).min(3000.0);
-                let traj = simulate_continuous(&game, &sys, &b, &x_star, &x0, &y0, horizon, 0.01);
+            let horizon = (30.0 / rate).min(3000.0);
+            let trajectories = assert_under_envelope(
+                &game,
+                &sys,
+                &b,
+                &x_star,
+                (rate, envelope),
+                horizon,
+                3,
+                &mut rng,
+                case,
+            );
+            for traj in trajectories {
                 let z0 = traj[0].1;
-                for &(t, e) in &traj {
-                    // RK4 error ~1e-9 relative; the floor covers the rounding near zero
-                    let bound = envelope * z0 * (-rate * t).exp() * (1.0 + 1e-6) + 1e-9 * z0;
-                    assert!(e <= bound, "case {case}: ‖z({t})‖ = {e} > envelope {bound}");
-                }
                 if let Some(seen) = observed_rate(&traj, 1e-8 * z0) {
                     assert!(
                         rate <= seen + 1e-3,

@@ -5,25 +5,15 @@
 
 use nalgebra::{DMatrix, DVector};
 use nse_check::audit::certify::{certify, CertifyOptions};
-use nse_check::certify::linear::{lq_equilibrium, simulate_continuous};
+use nse_check::certify::linear::lq_equilibrium;
 use nse_check::certify::lmi::{LqSystem, WStructure};
 use nse_check::certify::{best_rate, CertProblem, CertifyMode};
-use nse_check::game::{CostModel, Game, LinearQuadratic};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::process::Command;
 
-fn lq_game(m: &DMatrix<f64>, b: &DVector<f64>, lower: f64, upper: f64) -> Game {
-    let n = m.nrows();
-    Game {
-        lower: DVector::from_element(n, lower),
-        upper: DVector::from_element(n, upper),
-        cost: CostModel::LinearQuadratic(LinearQuadratic {
-            matrix: m.clone(),
-            offset: b.clone(),
-        }),
-    }
-}
+mod common;
+use common::continuous::{assert_under_envelope, lq_game};
 
 /// A game file: N players, M = diag(1 + U(0, 0.5)) + symmetric U(−1, 1)·0.3/√N, a ring with
 /// random chords (probability 2/N), boxes [−10, 10].
@@ -134,19 +124,18 @@ fn block_certificates_are_sound_on_random_games() {
         let envelope = (ev.lambda_max_w_bound / ev.w_margin_proved).sqrt();
         let game = lq_game(&m, &b, 0.0, 10.0);
         let (x_star, _) = lq_equilibrium(&game, &m, &b).unwrap();
-        for _ in 0..2 {
-            let x0: Vec<f64> = (0..n).map(|_| 10.0 * rng.random::<f64>()).collect();
-            let y0: Vec<Vec<f64>> = (0..n)
-                .map(|_| (0..n).map(|_| -5.0 + 20.0 * rng.random::<f64>()).collect())
-                .collect();
-            let horizon = (10.0 / rate).min(300.0);
-            let traj = simulate_continuous(&game, &sys, &b, &x_star, &x0, &y0, horizon, 0.01);
-            let z0 = traj[0].1;
-            for &(t, e) in &traj {
-                let bound = envelope * z0 * (-rate * t).exp() * (1.0 + 1e-6) + 1e-9 * z0;
-                assert!(e <= bound, "case {case}: ‖z({t})‖ = {e} > envelope {bound}");
-            }
-        }
+        let horizon = (10.0 / rate).min(300.0);
+        assert_under_envelope(
+            &game,
+            &sys,
+            &b,
+            &x_star,
+            (rate, envelope),
+            horizon,
+            2,
+            &mut rng,
+            case,
+        );
     }
     assert!(verified >= 16, "only {verified} of 32 cases certified");
     assert!(

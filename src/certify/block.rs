@@ -217,7 +217,7 @@ mod solve {
     use crate::certify::sdp::{self, SdpOutcome, SolveDepth};
     use crate::certify::{CertifyError, SolverStatus};
     use clarabel::algebra::CscMatrix;
-    use clarabel::solver::{DefaultInfo, DefaultSolver, IPSolver, SupportedConeT};
+    use clarabel::solver::SupportedConeT;
     use nalgebra::DMatrix;
     use std::collections::BTreeMap;
     use std::f64::consts::SQRT_2;
@@ -323,25 +323,7 @@ mod solve {
         for k in 0..red.s_pairs.len() {
             c[red.s(k)] = 1.0 / (n * n) as f64;
         }
-        let pmat = CscMatrix::<f64>::zeros((nvar, nvar));
-        let settings = sdp::settings(depth).map_err(CertifyError::Solver)?;
-        sdp::single_threaded_blas();
-        let mut solver = DefaultSolver::new(&pmat, &c, &amat, &b, &cones, settings)
-            .map_err(|e| CertifyError::Solver(e.to_string()))?;
-        if depth == SolveDepth::FirstFeasible {
-            solver.set_termination_callback(|info: &DefaultInfo<f64>| {
-                info.res_primal < sdp::EARLY_STOP_RES_PRIMAL
-                    && info.gap_rel < sdp::EARLY_STOP_GAP_REL
-                    && info.res_primal * info.cost_primal.abs().max(1.0)
-                        < sdp::EARLY_STOP_SCALED_RESIDUAL
-            });
-        }
-        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
-            solver.solve();
-            solver
-        }));
-        let solver = result
-            .map_err(|_| CertifyError::Solver("Clarabel panicked while solving the SDP".into()))?;
+        let solver = sdp::run(&c, &amat, &b, &cones, depth)?;
         let sol = &solver.solution;
         let xr = &sol.x;
         let p0 = DMatrix::from_fn(n, n, |a, b| xr[red.p0(a, b)]);

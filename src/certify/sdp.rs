@@ -103,9 +103,7 @@ pub const EARLY_STOP_SCALED_RESIDUAL: f64 = 0.5;
 
 /// Solver settings: quiet, faer's supernodal LDL, Clarabel's chordal decomposition; iterative
 /// refinement only for [`SolveDepth::Converged`].
-pub(crate) fn settings(
-    depth: SolveDepth,
-) -> Result<clarabel::solver::DefaultSettings<f64>, String> {
+fn settings(depth: SolveDepth) -> Result<clarabel::solver::DefaultSettings<f64>, String> {
     DefaultSettingsBuilder::<f64>::default()
         .verbose(std::env::var_os("NSE_SDP_VERBOSE").is_some())
         .max_iter(200)
@@ -136,7 +134,7 @@ extern "C" {
 /// One OpenBLAS thread, unless `OPENBLAS_NUM_THREADS` says otherwise. Clarabel's BLAS calls
 /// here are on the clique blocks (at most 41×41 at N = 10), far too small to gain from threads,
 /// and idle OpenBLAS threads spin in `sched_yield`, taking a core from faer's factorisation.
-pub(crate) fn single_threaded_blas() {
+fn single_threaded_blas() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         if std::env::var_os("OPENBLAS_NUM_THREADS").is_none() {
@@ -152,7 +150,6 @@ pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutco
     if cp.structure() == WStructure::Block {
         return super::block::solve(cp, gamma, depth);
     }
-    single_threaded_blas();
     let nvar = cp.num_vars();
     let blocks = cp.blocks();
     let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
@@ -188,9 +185,30 @@ pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutco
     cones.push(SupportedConeT::NonnegativeConeT(nonneg.len()));
     let a = CscMatrix::new_from_triplets(m, nvar, rows, cols, vals);
     let c = cp.objective();
-    let p = CscMatrix::<f64>::zeros((nvar, nvar));
+    let solver = run(&c, &a, &b, &cones, depth)?;
+    let sol = &solver.solution;
+    Ok(SdpOutcome {
+        status: status_of(sol.status),
+        x: sol.x.clone(),
+        iterations: sol.iterations,
+        solve_time: sol.solve_time,
+        primal_infeasible: sol.status == SolverStatus::PrimalInfeasible,
+    })
+}
+
+/// Sets up and runs Clarabel on min cᵀx s.t. A x + s = b, s ∈ `cones` (no quadratic term), with
+/// the settings and stopping rule of `depth`; a panic inside Clarabel is a solver failure.
+pub(crate) fn run(
+    c: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+    depth: SolveDepth,
+) -> Result<DefaultSolver<f64>, CertifyError> {
+    single_threaded_blas();
+    let p = CscMatrix::<f64>::zeros((a.n, a.n));
     let settings = settings(depth).map_err(CertifyError::Solver)?;
-    let mut solver = DefaultSolver::new(&p, &c, &a, &b, &cones, settings)
+    let mut solver = DefaultSolver::new(&p, c, a, b, cones, settings)
         .map_err(|e| CertifyError::Solver(e.to_string()))?;
     if depth == SolveDepth::FirstFeasible {
         solver.set_termination_callback(|info: &DefaultInfo<f64>| {
@@ -204,16 +222,7 @@ pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutco
         solver.solve();
         solver
     }));
-    let solver = result
-        .map_err(|_| CertifyError::Solver("Clarabel panicked while solving the SDP".into()))?;
-    let sol = &solver.solution;
-    Ok(SdpOutcome {
-        status: status_of(sol.status),
-        x: sol.x.clone(),
-        iterations: sol.iterations,
-        solve_time: sol.solve_time,
-        primal_infeasible: sol.status == SolverStatus::PrimalInfeasible,
-    })
+    result.map_err(|_| CertifyError::Solver("Clarabel panicked while solving the SDP".into()))
 }
 
 pub(crate) fn status_of(s: SolverStatus) -> super::SolverStatus {

@@ -5,6 +5,9 @@
 /// Running the binary: `nse`, `write_file`, `assert_cli_rejected`.
 #[allow(dead_code)] // each test crate uses a subset
 pub mod cli;
+/// The continuous-mode algorithm on LQ games: `lq_game`, `assert_under_envelope`.
+#[allow(dead_code)] // each test crate uses a subset
+pub mod continuous;
 /// Game files: `TWO_PLAYER`, `mutate`, `game_file`.
 #[allow(dead_code)] // each test crate uses a subset
 pub mod files;
