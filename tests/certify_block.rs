@@ -199,6 +199,52 @@ fn block_structure_outside_the_continuous_mode_is_refused() {
     assert_eq!(WStructure::Auto.resolve(12, true), WStructure::Block);
 }
 
+/// The evidence summary ("proved W >= m I" / "W > 0 NOT proved", the same for −Φ) says of each
+/// claim what its own block lines say: W ≻ 0 may be proved while Φ_γ ≺ 0 is not.
+fn summary_agrees_with_blocks(text: &str) {
+    let summary = text
+        .lines()
+        .find(|l| l.contains("lambda_min(W) ~"))
+        .unwrap();
+    let block = |claim: &str| {
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with(claim))
+            .unwrap_or_else(|| panic!("no block line {claim}: {text}"));
+        !line.contains("NOT proved")
+    };
+    assert_eq!(summary.contains("proved W >= "), block("W ≻ 0"), "{text}");
+    assert_eq!(
+        summary.contains("proved -Phi >= "),
+        block("Φ_γ ≺ 0"),
+        "{text}"
+    );
+}
+
+/// A 10-player game with β = 5 (tests/data/block_n10_beta5.toml), which the block certificate
+/// does not certify (the star LMI does, at 0.0705): the solver's last point there has W ≻ 0
+/// proved and Φ_γ ≺ 0 not, and the summary must not call W unproved.
+#[test]
+fn the_evidence_summary_says_each_claim_as_its_block_does() {
+    let out = Command::new(env!("CARGO_BIN_EXE_nse-check"))
+        .args([
+            "certify",
+            "tests/data/block_n10_beta5.toml",
+            "--mode",
+            "continuous",
+            "--structure",
+            "block",
+            "--steps",
+            "2",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("W structure block"), "{text}");
+    summary_agrees_with_blocks(&text);
+}
+
 /// Where the block certificate proves nothing (the example's α = 0.14, β = 1.5, which the star
 /// LMI certifies at 0.0374), the report says that the star LMI may, and exits 1.
 #[test]
@@ -221,6 +267,7 @@ fn a_failed_block_certificate_points_to_the_star_lmi() {
     let text = String::from_utf8_lossy(&block.stdout);
     assert!(text.contains("NOT VERIFIED"), "{text}");
     assert!(text.contains("--structure star may certify this"), "{text}");
+    summary_agrees_with_blocks(&text);
     let star = run("star");
     assert_eq!(star.status.code(), Some(0));
     let text = String::from_utf8_lossy(&star.stdout);

@@ -2,7 +2,7 @@
 
 use super::{fmt_num, fmt_opt};
 use crate::audit::certify::{CertifyReport, GridCell, GRID_FACTORS};
-use crate::certify::SolverStatus;
+use crate::certify::{BlockRole, SolverStatus};
 use std::fmt::Write;
 
 /// The readable report of `nse-check certify`.
@@ -111,13 +111,22 @@ pub fn render_certify(r: &CertifyReport) -> String {
                 fmt_num(ev.gamma)
             );
         }
+        // each claim by its own blocks: W ≻ 0 can be proved while Φ_γ ≺ 0 is not
+        let role_proved = |lyapunov: bool| {
+            let mut of_role = ev
+                .blocks
+                .iter()
+                .filter(|b| (b.role == BlockRole::Lyapunov) == lyapunov)
+                .peekable();
+            of_role.peek().is_some() && of_role.all(|b| b.verified)
+        };
         let _ = writeln!(
             out,
             "    lambda_min(W) ~ {}  {};  lambda_min(-Phi) ~ {}  {}",
             fmt_num(ev.lambda_min_w),
-            proved("W", ev.w_margin_proved, ev.verified),
+            proved("W", ev.w_margin_proved, role_proved(true)),
             fmt_num(ev.lambda_min_neg_phi),
-            proved("-Phi", ev.phi_margin_proved, ev.verified)
+            proved("-Phi", ev.phi_margin_proved, role_proved(false))
         );
         let _ = writeln!(
             out,
@@ -380,10 +389,10 @@ fn solver_status_words(status: SolverStatus, runs: u32) -> String {
     words
 }
 
-/// `proved M >= m I` only when the check proved it (m > 0 and the certificate verified);
-/// otherwise the margin is said to be not proved.
+/// `proved M >= m I` only when the check proved it (every block of that claim verified, m > 0
+/// and finite); otherwise the margin is said to be not proved.
 fn proved(matrix: &str, margin: f64, verified: bool) -> String {
-    if verified && margin > 0.0 {
+    if verified && margin > 0.0 && margin.is_finite() {
         format!("proved {matrix} >= {} I", fmt_num(margin))
     } else {
         format!("{matrix} > 0 NOT proved (margin {})", fmt_num(margin))
