@@ -89,8 +89,7 @@ pub fn star_vector(vars: &Variables, point: &BlockPoint, shapes: &[DMatrix<f64>]
                     }
             }
             (None, Some((i, j))) | (Some((i, j)), None) => {
-                let a = if p < n { p } else { q };
-                if a == j {
+                if p.min(q) == j {
                     -point.theta[j] * row_sums[j][i]
                 } else {
                     0.0
@@ -121,6 +120,15 @@ pub(crate) struct Reduced {
 
 #[cfg_attr(not(feature = "sdp"), allow(dead_code))]
 impl Reduced {
+    /// The layout for the game's M: one s_ij per nonzero M_ij.
+    pub(crate) fn new(sys: &LqSystem) -> Self {
+        let n = sys.n;
+        let s_pairs = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .filter(|&(i, j)| sys.m[(i, j)] != 0.0)
+            .collect();
+        Self { n, s_pairs }
+    }
     pub(crate) fn p0(&self, a: usize, b: usize) -> usize {
         let (a, b) = (a.min(b), a.max(b));
         b * (b + 1) / 2 + a
@@ -246,11 +254,7 @@ mod solve {
                 primal_infeasible: true,
             });
         };
-        let s_pairs: Vec<(usize, usize)> = (0..n)
-            .flat_map(|i| (0..n).map(move |j| (i, j)))
-            .filter(|&(i, j)| sys.m[(i, j)] != 0.0)
-            .collect();
-        let red = Reduced { n, s_pairs };
+        let red = Reduced::new(sys);
         let nvar = red.len();
         // constraint matrix as a map (row, column) → value; s = b − A x
         let mut a: BTreeMap<(usize, usize), f64> = BTreeMap::new();
@@ -463,11 +467,7 @@ mod tests {
         let (hh, hy, yy) = (pick(&hub, &hub), pick(&hub, &ybar), pick(&ybar, &ybar));
         let full = &hh - &hy * yy.clone().try_inverse().unwrap() * hy.transpose();
         // the reduced form at the same point
-        let s_pairs: Vec<(usize, usize)> = (0..n)
-            .flat_map(|i| (0..n).map(move |j| (i, j)))
-            .filter(|&(i, j)| sys.m[(i, j)] != 0.0)
-            .collect();
-        let red = Reduced { n, s_pairs };
+        let red = Reduced::new(sys);
         let mut xr = vec![0.0; red.len()];
         for b in 0..n {
             for a in 0..=b {
