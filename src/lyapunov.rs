@@ -76,7 +76,10 @@ struct BlockResult {
 #[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct LyapunovSummary {
     pub strategy: PStrategy,
-    /// λ = λ_min(Q) of the Q recomputed as Hᵀ P + P H.
+    /// λ = λ_min(Q) of the Q recomputed as Hᵀ P + P H. For the `lyap` strategy on blocks of
+    /// `DENSE_MIN` = 32 players or more, Weyl's lower bound 1 − ‖Q_j − I‖_F of it (Q_j = I + R_j
+    /// with R_j the residual of the solve, so the two differ by at most ‖R_j‖_F, a few 1e-13
+    /// where it was measured): a lower bound is what Theorem 1 needs of λ.
     pub lambda_min_q: f64,
     /// The Gershgorin lower bound min_i (Q_ii − Σ_{k≠i} |Q_ik|) of λ_min(Q).
     pub gershgorin_lower_bound_q: f64,
@@ -146,8 +149,10 @@ fn summarise_block(
 /// arithmetic changes entirely).
 const DENSE_MIN: usize = 32;
 
-/// [`summarise_block`] for large blocks (the same quantities, equal to rounding). `p_diagonal`: the diagonal of a diagonal P (its eigenvalues);
-/// `q_target`: `None` when Q is defined by P (residual 0).
+/// [`summarise_block`] for large blocks (the same quantities, equal to rounding, except
+/// λ_min(Q) when Q's target is I: the lower bound 1 − ‖Q − I‖_F, see [`LyapunovSummary`]).
+/// `p_diagonal`: the diagonal of a diagonal P (its eigenvalues); `q_target`: the identity (the
+/// only target [`lyap_block_dense`] solves for), or `None` when Q is defined by P (residual 0).
 fn summarise_block_dense(
     h: &faer::Mat<f64>,
     p: &faer::Mat<f64>,
@@ -158,13 +163,17 @@ fn summarise_block_dense(
     let n = h.nrows();
     let ph = dense::mul(p.as_ref(), h.as_ref());
     let q = faer::Mat::from_fn(n, n, |i, k| ph[(k, i)] + ph[(i, k)]);
-    let residual = match q_target {
+    let (residual, lambda_min_q) = match q_target {
         Some(target) => {
-            (&q - target).norm_l2() / (2.0 * h.norm_l2() * p.norm_l2() + target.norm_l2())
+            // Q = I + R with R the residual: by Weyl's inequality
+            // λ_min(Q) ≥ 1 − ‖R‖₂ ≥ 1 − ‖R‖_F, within ‖R‖_F (≤ 1e-10 for an accepted solve)
+            // of λ_min(Q), and one tridiagonal reduction fewer per block
+            let misfit = (&q - target).norm_l2();
+            let residual = misfit / (2.0 * h.norm_l2() * p.norm_l2() + target.norm_l2());
+            (residual, 1.0 - misfit)
         }
-        None => 0.0,
+        None => (0.0, dense::extremes(q.as_ref())?.0),
     };
-    let (lambda_min_q, _) = dense::extremes(q.as_ref())?;
     let (lambda_min_p, lambda_max_p) = match p_diagonal {
         Some(d) => (
             d.iter().cloned().fold(f64::INFINITY, f64::min),
@@ -577,6 +586,11 @@ mod tests {
             let reference = summarise_block(&h, &p, &eye, Some(min_re));
             assert!((&dense.p - &reference.p).norm() <= 1e-12 * reference.p.norm());
             close(dense.lambda_min_q, reference.lambda_min_q, "λ_min(Q)", j);
+            // Weyl's bound is below the eigenvalue and within the residual of it
+            let q = &reference.p * &h + h.transpose() * &reference.p;
+            let misfit = (&q - &eye).norm();
+            assert!(dense.lambda_min_q <= reference.lambda_min_q + 1e-15);
+            assert!(reference.lambda_min_q - dense.lambda_min_q <= 2.0 * misfit + 1e-15);
             close(dense.lambda_min_p, reference.lambda_min_p, "λ_min(P)", j);
             close(dense.lambda_max_p, reference.lambda_max_p, "λ_max(P)", j);
             close(dense.norm_ph, reference.norm_ph, "‖PH‖", j);
@@ -615,7 +629,8 @@ mod tests {
 
     #[test]
     fn bisection_extremes_match_the_symmetric_eigensolver() {
-        for n in [1usize, 2, 5, 40] {
+        // 400: faer's blocked tridiagonal reduction (from FAER_TRIDIAGONAL_MIN)
+        for n in [1usize, 2, 5, 40, 400] {
             let g = DMatrix::from_fn(n, n, |i, j| ((i * 31 + j * 17) as f64 * 0.61).sin());
             let s = &g * g.transpose() - DMatrix::identity(n, n) * 0.5;
             let ev = s.clone().symmetric_eigenvalues();
