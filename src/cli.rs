@@ -521,9 +521,12 @@ impl Command {
             | Command::Merge { .. } => Workload::Bounds,
             Command::Schema { .. } => Workload::Problem,
             Command::Ne { .. } => Workload::Ne,
-            Command::Certify { mode, .. } => Workload::Certify {
-                event: *mode == CertifyMode::Event,
-            },
+            Command::Certify {
+                mode,
+                structure,
+                clock_segments,
+                ..
+            } => Workload::Certify(crate::certify::workload(*mode, *structure, *clock_segments)),
             Command::Simulate { law, common, .. } => common.workload(law.map(|l| vec![l]))?,
             Command::Compare { laws, common, .. } => common.workload(Some(laws.clone()))?,
         })

@@ -4,11 +4,17 @@
 use clap::Parser;
 use nse_check::audit;
 use nse_check::cli::{Cli, OutRequest, Request};
+use nse_check::config::limits::guard::{self, MemoryGuard};
 use nse_check::config::{read_game_text, Problem};
 use nse_check::report::figures::{self, planned_files, OutDir, WriteOptions};
 use nse_check::report::{self, Report, WithOut};
 use std::io::Write;
 use std::process::ExitCode;
+
+/// Every allocation is counted: a command whose heap passes the memory limit (for example inside
+/// a solver, whose memory the estimates cannot count) ends with one line and exit code 2.
+#[global_allocator]
+static ALLOCATOR: MemoryGuard = MemoryGuard;
 
 /// Why a command ends without its exit code: an error (exit 2, one line on stderr), or standard
 /// output was closed by its reader (a broken pipe: end quietly with the command's code).
@@ -42,6 +48,17 @@ fn print(text: &str, code: i32) -> Result<(), Stop> {
     }
 }
 
+/// The line the memory guard writes when the heap passes the limit.
+fn guard_message(limits: &nse_check::config::limits::Limits) -> String {
+    format!(
+        "stopped: the memory in use passed {} ({}); the estimates made before the run do not \
+         count a solver's own work space; no output was written; lift the limit with \
+         --max-memory SIZE or make the problem smaller",
+        nse_check::config::limits::fmt_bytes(limits.max_memory as f64),
+        limits.memory_source
+    )
+}
+
 /// The command line, for the manifest of `--out`.
 fn command_line() -> Vec<String> {
     std::env::args_os()
@@ -58,6 +75,7 @@ fn emit<R: Report>(report: &R, json: report::Format) -> Result<i32, Stop> {
 
 fn run(cli: Cli) -> Result<i32, Stop> {
     let limits = cli.limits()?;
+    guard::arm(limits.max_memory, &guard_message(&limits));
     let request = cli.command.request(&limits)?;
     if let Request::Schema(of) = request {
         print(&report::schema(of)?, 0)?;

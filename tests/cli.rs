@@ -525,6 +525,36 @@ fn max_memory_flag_sets_the_limit() {
     assert_one_line_error(&["bounds", path, "--max-memory", "-1G"], &["--max-memory"]);
 }
 
+/// Item 2: `certify`'s estimate counts Clarabel's KKT systems from below, so the star LMI of the
+/// event mode at 30 players (more than 40 GiB by that bound) is refused before it starts.
+#[test]
+fn certify_at_thirty_players_in_event_mode_is_refused_from_its_sizes() {
+    let f = write_file(&scalar_file(30));
+    let path = f.path().to_str().unwrap();
+    let started = std::time::Instant::now();
+    assert_one_line_error(
+        &["certify", path, "--max-memory", "12G"],
+        &["needs about", "Clarabel's KKT systems", "--max-memory"],
+    );
+    assert!(started.elapsed().as_secs() < 10, "{:?}", started.elapsed());
+}
+
+/// Item 2: what no estimate counts (a solver's own work space) is counted as it is allocated:
+/// a run that passes the limit ends with one line and exit code 2, not with the kernel's kill.
+#[cfg(feature = "sdp")]
+#[test]
+fn a_solver_that_passes_the_memory_limit_is_stopped_with_one_line() {
+    // the example's estimate is 15 MiB; its run peaks at 146 MB (it passes with 150M) and
+    // passes 60 MiB in its first tenth of a second
+    assert_one_line_error(
+        &["certify", EX, "--no-period-search", "--max-memory", "60M"],
+        &[
+            "stopped: the memory in use passed 60.0 MiB (--max-memory)",
+            "--max-memory SIZE",
+        ],
+    );
+}
+
 /// Item 2: step = 1e-9 is refused with its number of steps, --max-steps lifts the limit.
 #[test]
 fn tiny_steps_are_refused_with_the_number_of_steps() {

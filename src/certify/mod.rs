@@ -388,3 +388,28 @@ pub fn cert_problem(
 }
 
 pub use search::{PERIOD_RTOL, SIGMA_SCALE_RTOL};
+
+/// `certify`'s options as the size estimate sees them.
+pub fn workload(
+    mode: CertifyMode,
+    structure: WStructure,
+    clock_segments: Option<usize>,
+) -> crate::config::limits::CertifyWork {
+    use crate::config::limits::{self, CertifyLoop, CertifyStructure};
+    limits::CertifyWork {
+        mode: match mode {
+            CertifyMode::Continuous => CertifyLoop::Continuous,
+            CertifyMode::Periodic => CertifyLoop::Periodic,
+            CertifyMode::Event => CertifyLoop::Event,
+        },
+        structure: match structure {
+            WStructure::Star => CertifyStructure::Star,
+            WStructure::Full => CertifyStructure::Full,
+            WStructure::Block => CertifyStructure::Block,
+            WStructure::Auto => CertifyStructure::Auto {
+                block_from: WStructure::BLOCK_FROM,
+            },
+        },
+        clock_segments: clock_segments.unwrap_or(1),
+    }
+}

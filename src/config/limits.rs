@@ -13,14 +13,22 @@
 //!   (8 N² per thread); with `--out`, x(t), y(t) of run 0 at every check and its CSV text
 //!   (32 bytes per number). The per-run statistics (runs × checks) are not counted: the Monte
 //!   Carlo is to stream them in O(N²); the step limit bounds them meanwhile;
-//! - `certify`: the blocks H_j (N·N²), the index of the free entries of W ((N + N²)²) and the
-//!   verification's matrices of the LMI of size d (6 d²); Clarabel's own factorisation is not
-//!   counted.
+//! - `certify`: the blocks H_j (N·N²), the index of the free entries of W ((N + N²)²), the
+//!   verification's matrices of the LMI of size d (6 d²), and a lower bound of Clarabel's KKT
+//!   system: for each PSD cone of size c after the chordal decomposition (the cliques of the
+//!   structure's sparsity, proofs/certify.md §3, §8.5, §9; Clarabel's clique merging only makes
+//!   cones larger), the dense t × t Nesterov–Todd scaling block, t = c(c + 1)/2, in the KKT
+//!   matrix and the same columns of its LDLᵀ factor, 8 t² bytes, times the solves that run at
+//!   once (two probes per round). The real use is higher (8.4 GB against this bound's 1.3 GB
+//!   for the star LMI at N = 20 in continuous mode): the [`guard`] stops a run that passes the
+//!   limit while it runs.
 //!
 //! Work: a simulation takes (runs of each random law, one run of a law without randomness) ×
 //! checks × steps per check integration steps, refused above [`Limits::max_steps`].
 
 use super::TriggerKind;
+
+pub mod guard;
 
 /// What a command may use.
 #[derive(Debug, Clone, PartialEq)]
@@ -161,10 +169,7 @@ pub enum Workload {
     Problem,
     Bounds,
     Ne,
-    Certify {
-        /// Event mode (the LMI carries the event errors).
-        event: bool,
-    },
+    Certify(CertifyWork),
     Simulate {
         /// The laws to run (`None`: `simulation.trigger`).
         laws: Option<Vec<TriggerKind>>,
@@ -175,6 +180,85 @@ pub enum Workload {
         /// `--out` keeps x(t), y(t) of run 0.
         out: bool,
     },
+}
+
+/// What `certify` will solve, as far as its size goes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CertifyWork {
+    pub mode: CertifyLoop,
+    pub structure: CertifyStructure,
+    /// Clock segments K of P(s) (periodic and event modes; the smallest the run uses).
+    pub clock_segments: usize,
+}
+
+/// The loop `certify` covers (`--mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CertifyLoop {
+    Continuous,
+    Periodic,
+    Event,
+}
+
+/// The structure of W (`--structure`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CertifyStructure {
+    Star,
+    Full,
+    Block,
+    /// Block in continuous mode from this many players on, star otherwise.
+    Auto {
+        block_from: usize,
+    },
+}
+
+impl CertifyWork {
+    /// Bytes of the lower bound of Clarabel's KKT system for one solve (see the module doc).
+    pub fn solver_lower_bound(&self, n: usize) -> f64 {
+        let n = n as f64;
+        // 8 t² bytes for a PSD cone of size c, t = c(c + 1)/2
+        let cone = |c: f64| {
+            let t = c * (c + 1.0) / 2.0;
+            8.0 * t * t
+        };
+        let k = self.clock_segments.max(1) as f64;
+        let structure = match self.structure {
+            CertifyStructure::Auto { block_from }
+                if self.mode == CertifyLoop::Continuous && n >= block_from as f64 =>
+            {
+                CertifyStructure::Block
+            }
+            CertifyStructure::Auto { .. } => CertifyStructure::Star,
+            other => other,
+        };
+        let z = n + n * n;
+        match (self.mode, structure) {
+            // one 2N cone and one N cone (the second-order cones are small)
+            (_, CertifyStructure::Block) => cone(2.0 * n) + cone(n),
+            // the decay LMI (z, w) and W ≻ 0
+            (CertifyLoop::Continuous, CertifyStructure::Full) => cone(z + n) + cone(z),
+            // cliques {ε_x, w, ỹ_·j} and {ε_x, ỹ_·j}, one per player
+            (CertifyLoop::Continuous, _) => n * (cone(3.0 * n) + cone(2.0 * n)),
+            // ξ = (z, e): 2K flow blocks over (ξ, w), the jump block, K nodes P_k ≻ 0
+            (mode, CertifyStructure::Full) => {
+                let jump = if mode == CertifyLoop::Event {
+                    3.0 * z
+                } else {
+                    2.0 * z
+                };
+                2.0 * k * cone(2.0 * z + n) + cone(jump) + k * cone(2.0 * z)
+            }
+            // cliques {ε_x, w, ỹ_·j, e_y·j, e_x,j} (4N + 1), jump 4N + 2 (event) or 3N + 1
+            // (periodic), P_k 3N + 1
+            (mode, _) => {
+                let jump = if mode == CertifyLoop::Event {
+                    cone(4.0 * n + 2.0)
+                } else {
+                    cone(3.0 * n + 1.0)
+                };
+                n * (2.0 * k * cone(4.0 * n + 1.0) + jump + k * cone(3.0 * n + 1.0))
+            }
+        }
+    }
 }
 
 impl Workload {
@@ -265,15 +349,22 @@ pub fn estimate(sizes: &Sizes, work: &Workload) -> Estimate {
             ));
             parts.push(equilibrium);
         }
-        Workload::Certify { event } => {
+        Workload::Certify(c) => {
             let nz = n + n2;
-            let d = if *event { 2.0 * nz + n } else { nz + n };
+            let d = match c.mode {
+                CertifyLoop::Continuous => nz + n,
+                CertifyLoop::Periodic => 2.0 * nz + n,
+                CertifyLoop::Event => 3.0 * nz,
+            };
             parts.push((
                 word * (n3 + nz * nz + 6.0 * d * d),
-                format!(
-                    "the LMI of size {} (Clarabel's own memory not counted)",
-                    fmt_count(d)
-                ),
+                format!("the LMI of size {} and its verification", fmt_count(d)),
+            ));
+            // two probes per round are solved at once
+            let solves = threads.min(2.0);
+            parts.push((
+                solves * c.solver_lower_bound(sizes.players),
+                format!("Clarabel's KKT systems of {solves} solves at once, counted from below"),
             ));
         }
         Workload::Simulate {
@@ -416,6 +507,66 @@ mod tests {
         let err = check(&sizes, &Workload::Problem, &limits).unwrap_err();
         assert!(err.contains("GiB") && err.contains("--max-memory"), "{err}");
         assert!(!err.contains('\n'));
+    }
+
+    fn certify(mode: CertifyLoop, structure: CertifyStructure) -> CertifyWork {
+        CertifyWork {
+            mode,
+            structure,
+            clock_segments: 1,
+        }
+    }
+
+    #[test]
+    fn the_solver_bound_stays_below_what_was_measured() {
+        // measured peaks (/usr/bin/time -v, two solves at once; proofs/certify.md §9): star at
+        // N = 20 continuous 8.4 GB, block at N = 20 127 MB and at N = 30 522 MB
+        let auto = CertifyStructure::Auto { block_from: 12 };
+        let star = certify(CertifyLoop::Continuous, CertifyStructure::Star);
+        let per_solve = star.solver_lower_bound(20);
+        assert!(per_solve > 0.5e9 && 2.0 * per_solve < 8.4e9, "{per_solve}");
+        let block = certify(CertifyLoop::Continuous, auto);
+        assert!(2.0 * block.solver_lower_bound(20) < 127e6);
+        assert!(2.0 * block.solver_lower_bound(30) < 522e6);
+        // auto is the star LMI below 12 players and in the sampled modes
+        assert_eq!(block.solver_lower_bound(10), star.solver_lower_bound(10));
+        let event = certify(CertifyLoop::Event, auto);
+        assert_eq!(
+            event.solver_lower_bound(30),
+            certify(CertifyLoop::Event, CertifyStructure::Star).solver_lower_bound(30)
+        );
+        // more clock segments, more cones
+        let two = CertifyWork {
+            clock_segments: 2,
+            ..event
+        };
+        assert!(two.solver_lower_bound(10) > event.solver_lower_bound(10));
+    }
+
+    #[test]
+    fn certify_in_event_mode_at_thirty_players_is_refused_before_it_starts() {
+        let sizes = Sizes {
+            players: 30,
+            text_bytes: 20_000,
+            linear_quadratic: true,
+            simulation: None,
+        };
+        let limits = Limits {
+            max_memory: 12 << 30,
+            memory_source: "half the physical memory".into(),
+            max_steps: DEFAULT_MAX_STEPS,
+        };
+        let auto = CertifyStructure::Auto { block_from: 12 };
+        let work = Workload::Certify(certify(CertifyLoop::Event, auto));
+        let err = check(&sizes, &work, &limits).unwrap_err();
+        assert!(
+            err.contains("Clarabel") && err.contains("--max-memory"),
+            "{err}"
+        );
+        assert!(!err.contains('\n'));
+        // the block certificate of the continuous mode fits
+        let work = Workload::Certify(certify(CertifyLoop::Continuous, auto));
+        assert!(check(&sizes, &work, &limits).is_ok());
     }
 
     #[test]

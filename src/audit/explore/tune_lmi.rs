@@ -41,7 +41,11 @@ pub(super) fn search(
             text,
             all,
             &options.limits,
-            &Workload::Certify { event: true },
+            &Workload::Certify(crate::certify::workload(
+                CertifyMode::Event,
+                crate::certify::lmi::WStructure::Star,
+                None,
+            )),
         )?;
         certify(
             &p,
