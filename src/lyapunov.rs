@@ -8,9 +8,9 @@
 //! Two strategies for P:
 //! - [`PStrategy::Lyap`]: Q_j = I, P_j from the Lyapunov equation H_jᵀ P_j + P_j H_j = I solved by
 //!   Bartels–Stewart on the real Schur form of H_j;
-//! - [`PStrategy::Diagonal`]: P_j = diag(p) from a linear program (good_lp) that makes
-//!   Q_j = H_jᵀ P_j + P_j H_j strictly diagonally dominant with the largest Gershgorin margin,
-//!   which bounds λ_min(Q_j) from below.
+//! - [`PStrategy::Diagonal`]: P_j = diag(p) that makes Q_j = H_jᵀ P_j + P_j H_j strictly
+//!   diagonally dominant with the largest Gershgorin margin, which bounds λ_min(Q_j) from below
+//!   (a linear program whose optimum has a closed form: one linear solve per block, O3).
 //!
 //! Either way Q is recomputed from the P found and its eigenvalues are computed, so every number
 //! reported is that of an actual pair (P, Q), with the residual of the equation.
@@ -22,7 +22,6 @@ use bartels_stewart::{diagonal_blocks, schur_real_parts, solve_quasi_triangular}
 pub use bartels_stewart::{real_schur, solve_lyapunov};
 
 use crate::network::{spectral_norm, Digraph};
-use good_lp::{constraint, variable, Expression, ProblemVariables, Solution, SolverModel};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -34,9 +33,7 @@ pub enum LyapunovError {
     SchurFailed { block: usize },
     #[error("H_{block} has eigenvalues λ, μ with λ + μ = 0: the Lyapunov equation is singular")]
     Singular { block: usize },
-    #[error("the diagonal-P linear program for H_{block} failed: {message}")]
-    LinearProgram { block: usize, message: String },
-    #[error("the diagonal-P linear program for H_{block} found no strictly diagonally dominant Q (best Gershgorin margin {margin:e})")]
+    #[error("the diagonal-P program for H_{block} found no strictly diagonally dominant Q (best Gershgorin margin {margin:e})")]
     NoDiagonalCertificate { block: usize, margin: f64 },
 }
 
@@ -46,7 +43,8 @@ pub enum LyapunovError {
 pub enum PStrategy {
     /// Q = I, P from the Lyapunov equation.
     Lyap,
-    /// P diagonal from a linear program, Q strictly diagonally dominant.
+    /// P diagonal with the largest Gershgorin margin of Q (a linear program, solved in closed
+    /// form), Q strictly diagonally dominant.
     Diagonal,
 }
 
@@ -271,34 +269,27 @@ fn lyap_block(h: &DMatrix<f64>, block: usize) -> Result<BlockResult, LyapunovErr
     Ok(summarise_block(h, &p, &identity, Some(min_re)))
 }
 
-/// P_j = diag(p): maximise t subject to p_i (H_j 1)_i + (H_jᵀ p)_i ≥ t, 0 ≤ p_i ≤ 1.
-/// For a Z-matrix H_j and p > 0 the left side is the Gershgorin margin of row i of
-/// Q_j = H_jᵀ P_j + P_j H_j, so t > 0 certifies λ_min(Q_j) ≥ t.
+/// P_j = diag(p) with the largest Gershgorin margin of Q_j = H_jᵀ P_j + P_j H_j: the linear
+/// program max t subject to p_i (H_j 1)_i + (H_jᵀ p)_i ≥ t, 0 ≤ p_i ≤ 1. For a Z-matrix H_j
+/// and p > 0 the left side is the margin of row i of Q_j, so t > 0 certifies λ_min(Q_j) ≥ t.
+/// The program has a closed-form optimum (proofs/lemma1.md, O3): K = H_jᵀ + diag(H_j 1) is a
+/// non-singular M-matrix with H_j, so s = K⁻¹1 > 0 and p = s / max(s), t = 1 / max(s). One LU
+/// solve per block instead of an interior-point solve (the LP was 9–14 % of `bounds` at
+/// N = 200–500); `tests/lyapunov_dense.rs` checks it against the LP solved by good_lp.
 fn diagonal_block(h: &DMatrix<f64>, block: usize) -> Result<BlockResult, LyapunovError> {
+    use faer::linalg::solvers::Solve;
     let n = h.nrows();
-    let mut vars = ProblemVariables::new();
-    let p: Vec<_> = (0..n)
-        .map(|_| vars.add(variable().min(0.0).max(1.0)))
-        .collect();
-    let t = vars.add(variable());
-    let row_sums: Vec<f64> = (0..n).map(|i| h.row(i).sum()).collect();
-    let mut model = vars.maximise(t).using(good_lp::clarabel);
-    for i in 0..n {
-        let mut margin = Expression::from(0.0);
-        margin += row_sums[i] * p[i];
-        for k in 0..n {
-            let hki = h[(k, i)];
-            if hki != 0.0 {
-                margin += hki * p[k];
-            }
-        }
-        model = model.with(constraint!(margin - t >= 0.0));
+    let k = faer::Mat::<f64>::from_fn(n, n, |i, c| {
+        h[(c, i)] + if i == c { h.row(i).sum() } else { 0.0 }
+    });
+    let s = k
+        .partial_piv_lu()
+        .solve(faer::Mat::<f64>::from_fn(n, 1, |_, _| 1.0));
+    let top = (0..n).map(|i| s[(i, 0)]).fold(f64::NEG_INFINITY, f64::max);
+    if !(top.is_finite() && top > 0.0) {
+        return Err(LyapunovError::NoDiagonalCertificate { block, margin: 0.0 });
     }
-    let solution = model.solve().map_err(|e| LyapunovError::LinearProgram {
-        block,
-        message: e.to_string(),
-    })?;
-    let diag = DVector::from_fn(n, |i, _| solution.value(p[i]).max(0.0));
+    let diag = DVector::from_fn(n, |i, _| (s[(i, 0)] / top).max(0.0));
     let pm = DMatrix::from_diagonal(&diag);
     // P H for diagonal P: row i of H times p_i (what the dense product computes, exactly)
     let ph = if n >= DENSE_MIN {

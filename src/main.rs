@@ -51,8 +51,8 @@ fn print(text: &str, code: i32) -> Result<(), Stop> {
 /// The line the memory guard writes when the heap passes the limit.
 fn guard_message(limits: &nse_check::config::limits::Limits) -> String {
     format!(
-        "stopped: the memory in use passed {} ({}); the estimates made before the run do not \
-         count a solver's own work space; no output was written; lift the limit with \
+        "stopped before its report: the memory in use passed {} ({}); the estimates made \
+         before the run do not count a solver's own work space; lift the limit with \
          --max-memory SIZE or make the problem smaller",
         nse_check::config::limits::fmt_bytes(limits.max_memory as f64),
         limits.memory_source

@@ -181,7 +181,7 @@ fn corrected_numbers_on_the_two_player_case() {
 
 #[test]
 fn diagonal_strategy_on_the_two_player_case() {
-    // LP for H_1: max t s.t. p1 − p2 ≥ t, 3 p2 − p1 ≥ t, p ≤ 1  →  p = (1, ½), t = ½.
+    // the program for H_1: max t s.t. p1 − p2 ≥ t, 3 p2 − p1 ≥ t, p ≤ 1  →  p = (1, ½), t = ½.
     // Q_1 = H_1ᵀP + PH_1 = [[2, −3/2], [−3/2, 2]]: λ_min = ½ = Gershgorin bound.
     // P H_1 = [[1, −1], [−½, 1]]: ‖PH_1‖² = λ_max([[5/4, −3/2], [−3/2, 2]]) = (13/4 + √(9/16 + 9))/2.
     let problem = Problem::from_toml_str(common::files::TWO_PLAYER).unwrap();
@@ -189,10 +189,11 @@ fn diagonal_strategy_on_the_two_player_case() {
     let r = bounds(&problem, &options).unwrap();
     let l = &r.lyapunov;
     assert_eq!(l.strategy, PStrategy::Diagonal);
-    assert!((l.lambda_min_q - 0.5).abs() < 1e-7, "{}", l.lambda_min_q);
-    assert!((l.gershgorin_lower_bound_q - 0.5).abs() < 1e-7);
-    assert!((l.norm_p - 1.0).abs() < 1e-7);
-    assert!((l.lambda_min_p - 0.5).abs() < 1e-7);
+    // the program's optimum in closed form (proofs/lemma1.md O3): exact to rounding
+    assert!((l.lambda_min_q - 0.5).abs() < 1e-12, "{}", l.lambda_min_q);
+    assert!((l.gershgorin_lower_bound_q - 0.5).abs() < 1e-12);
+    assert!((l.norm_p - 1.0).abs() < 1e-12);
+    assert!((l.lambda_min_p - 0.5).abs() < 1e-12);
     let norm_ph = ((13.0 / 4.0 + (9.0f64 / 16.0 + 9.0).sqrt()) / 2.0).sqrt();
     assert!(
         (l.norm_ph - norm_ph).abs() < 1e-6,

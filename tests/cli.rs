@@ -549,7 +549,7 @@ fn a_solver_that_passes_the_memory_limit_is_stopped_with_one_line() {
     assert_one_line_error(
         &["certify", EX, "--no-period-search", "--max-memory", "60M"],
         &[
-            "stopped: the memory in use passed 60.0 MiB (--max-memory)",
+            "stopped before its report: the memory in use passed 60.0 MiB (--max-memory)",
             "--max-memory SIZE",
         ],
     );

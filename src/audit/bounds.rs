@@ -164,7 +164,7 @@ pub fn bounds(problem: &Problem, options: &BoundsOptions) -> Result<BoundsReport
 
 /// Lemma 1 for both P strategies, as `bounds` reports them: it depends on the digraph alone, so
 /// the re-audits of [`super::suggest`] (which change α, β, σ_i and the check period, never the
-/// graph) reuse it instead of solving N Lyapunov equations and N linear programs again.
+/// graph) reuse it instead of solving N Lyapunov equations and N diagonal programs again.
 pub struct Lemma1 {
     strategies: Vec<StrategyOutcome>,
     /// The summary and the P_j blocks of `options.strategy`.

@@ -15,9 +15,9 @@
 //!
 //! When the limit is passed, nothing is unwound: the message is written with `write(2)` and the
 //! process ends with `_exit(2)` (no destructors, no atexit handlers, no stdio locks taken, so no
-//! thread that holds a lock can block the exit). Files being written by `--out` are only ever
-//! written to temporary names (see [`crate::report::figures`]), so no file is left truncated
-//! under its final name.
+//! thread that holds a lock can block the exit). The report is printed last, after every file
+//! of `--out`, and each of those files is written to a temporary name and renamed only when
+//! complete (see [`crate::report::figures`]), so no file is left truncated under its name.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
