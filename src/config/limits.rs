@@ -491,19 +491,30 @@ mod tests {
         assert_eq!(meminfo_total("MemTotal: x kB"), None);
     }
 
-    #[test]
-    fn a_hundred_thousand_players_are_refused_with_the_estimate() {
+    /// A file without `[simulation]` and the limits of a machine with `max_memory`.
+    fn sizes_and_limits(
+        players: usize,
+        text_bytes: usize,
+        linear_quadratic: bool,
+        max_memory: u64,
+    ) -> (Sizes, Limits) {
         let sizes = Sizes {
-            players: 100_000,
-            text_bytes: 2_000_000,
-            linear_quadratic: false,
+            players,
+            text_bytes,
+            linear_quadratic,
             simulation: None,
         };
         let limits = Limits {
-            max_memory: 8 << 30,
+            max_memory,
             memory_source: "test".into(),
             max_steps: DEFAULT_MAX_STEPS,
         };
+        (sizes, limits)
+    }
+
+    #[test]
+    fn a_hundred_thousand_players_are_refused_with_the_estimate() {
+        let (sizes, limits) = sizes_and_limits(100_000, 2_000_000, false, 8 << 30);
         let err = check(&sizes, &Workload::Problem, &limits).unwrap_err();
         assert!(err.contains("GiB") && err.contains("--max-memory"), "{err}");
         assert!(!err.contains('\n'));
@@ -545,17 +556,7 @@ mod tests {
 
     #[test]
     fn certify_in_event_mode_at_thirty_players_is_refused_before_it_starts() {
-        let sizes = Sizes {
-            players: 30,
-            text_bytes: 20_000,
-            linear_quadratic: true,
-            simulation: None,
-        };
-        let limits = Limits {
-            max_memory: 12 << 30,
-            memory_source: "half the physical memory".into(),
-            max_steps: DEFAULT_MAX_STEPS,
-        };
+        let (sizes, limits) = sizes_and_limits(30, 20_000, true, 12 << 30);
         let auto = CertifyStructure::Auto { block_from: 12 };
         let work = Workload::Certify(certify(CertifyLoop::Event, auto));
         let err = check(&sizes, &work, &limits).unwrap_err();
