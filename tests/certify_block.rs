@@ -144,6 +144,73 @@ fn block_certificates_are_sound_on_random_games() {
     );
 }
 
+/// The corrected Theorem 1 against the block certificate where both exist (issue #14): on
+/// random games at parameters the corrected theorem admits (β = 2β_min, α = α_max/2 at that β,
+/// σ_i tiny), the certified rate γ of ‖z(t)‖ is never below the theorem's k_v/2 (k_v is the
+/// rate of V ≥ φ₂‖ε_x‖², so k_v/2 is its rate for a norm). Measured when written (printed with
+/// `--nocapture`): γ is 9, 37, 35 and 19 times k_v/2 for N = 3, 4, 5, 6.
+#[test]
+fn the_block_rate_is_never_below_the_corrected_theorems() {
+    use nse_check::audit::{bounds, BoundsOptions};
+    use nse_check::config::Problem;
+    use nse_check::lyapunov::PStrategy;
+    let theorem = |text: &str| {
+        let p = Problem::from_toml_str(text).unwrap();
+        bounds(&p, &BoundsOptions::new(PStrategy::Lyap, 1e-3).unwrap())
+            .unwrap()
+            .corrected
+    };
+    let set = |text: &str, key: &str, value: f64| {
+        text.lines()
+            .map(|l| {
+                if l.starts_with(&format!("{key} = ")) {
+                    format!("{key} = {value:?}")
+                } else {
+                    l.to_string()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let mut compared = 0;
+    for (n, seed) in [(3usize, 1u64), (4, 2), (5, 3), (6, 2)] {
+        let text = game_file(n, seed, 0.01, 1000.0).replace("0.1/d_in", "1e-6/d_in");
+        let beta_min = theorem(&text).beta_min.expect("β_min exists");
+        let text = set(&text, "beta", 2.0 * beta_min);
+        let alpha_max = theorem(&text).alpha_max.expect("α_max at 2β_min");
+        let text = set(&text, "alpha", 0.5 * alpha_max);
+        let t = theorem(&text);
+        assert!(t.admissible, "n = {n}: the corrected theorem does not hold");
+        let k_v = t.k_v.unwrap();
+        let p = Problem::from_toml_str(&text).unwrap();
+        let r = certify(
+            &p,
+            &CertifyOptions {
+                mode: CertifyMode::Continuous,
+                structure: WStructure::Block,
+                simulations: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let Some(rate) = r.rate.filter(|_| r.verified) else {
+            continue;
+        };
+        assert!(
+            rate >= 0.5 * k_v,
+            "n = {n}: block rate {rate} below the corrected theorem's k_v/2 = {}",
+            0.5 * k_v
+        );
+        eprintln!(
+            "n = {n}: block rate {rate:.4e}, corrected k_v/2 = {:.4e}, ratio {:.1}",
+            0.5 * k_v,
+            rate / (0.5 * k_v)
+        );
+        compared += 1;
+    }
+    assert!(compared >= 3, "only {compared} of 4 games certified");
+}
+
 /// `certify --mode continuous` on 20 players picks the block certificate by itself (`auto`):
 /// verified, below the linearised rate, and not far from it (0.0895 against 0.1203 when this
 /// test was written, where the star LMI needs 380 s and 8.4 GB, proofs/certify.md §9).
