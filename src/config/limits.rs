@@ -262,6 +262,20 @@ impl CertifyWork {
 }
 
 impl Workload {
+    /// A cheaper variant of the same command worth naming when this one does not fit.
+    fn smaller_alternative(&self, players: usize) -> &'static str {
+        match self {
+            Workload::Certify(c)
+                if c.mode != CertifyLoop::Continuous
+                    && matches!(c.structure, CertifyStructure::Auto { block_from } if players >= block_from) =>
+            {
+                "; `--mode continuous` (the block certificate, tens of players, but for the \
+                 continuous idealisation, not the loop as run) fits in far less"
+            }
+            _ => "",
+        }
+    }
+
     fn name(&self) -> &'static str {
         match self {
             Workload::Problem => "reading the file",
@@ -425,13 +439,14 @@ pub fn check(sizes: &Sizes, work: &Workload, limits: &Limits) -> Result<Estimate
     let e = estimate(sizes, work);
     if e.bytes > limits.max_memory as f64 {
         return Err(format!(
-            "{} needs about {} ({}), above the memory limit {} ({}): give --max-memory {} if the machine has it, or a smaller problem",
+            "{} needs about {} ({}), above the memory limit {} ({}): give --max-memory {} if the machine has it, or a smaller problem{}",
             work.name(),
             fmt_bytes(e.bytes),
             e.detail,
             fmt_bytes(limits.max_memory as f64),
             limits.memory_source,
             suggest_size(e.bytes),
+            work.smaller_alternative(sizes.players),
         ));
     }
     if let (Some(steps), Some(detail)) = (e.steps, &e.steps_detail) {
