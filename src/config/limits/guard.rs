@@ -10,8 +10,9 @@
 //! and are not affected.
 //!
 //! Cost: allocations are counted per thread and added to the shared count in steps of
-//! [`FLUSH`] bytes (an allocation of that size or more is added at once), so the count may lag
-//! the truth by less than [`FLUSH`] per thread, and the hot path is a thread-local addition.
+//! [`FLUSH`] bytes (an allocation of that size or more is added at once, and checked before it
+//! is made), so the count may lag the truth by less than [`FLUSH`] per thread, and the hot path
+//! is a thread-local addition.
 //!
 //! When the limit is passed, nothing is unwound: the message is written with `write(2)` and the
 //! process ends with `_exit(2)` (no destructors, no atexit handlers, no stdio locks taken, so no
@@ -82,8 +83,30 @@ fn account(delta: isize) {
     if pending == 0 {
         return;
     }
-    let now = IN_USE.fetch_add(pending, Ordering::Relaxed) + pending;
-    if pending > 0 && now > 0 && now as usize > LIMIT.load(Ordering::Relaxed) {
+    let before = IN_USE.fetch_add(pending, Ordering::Relaxed);
+    if pending > 0 && passes(before, pending, LIMIT.load(Ordering::Relaxed)) {
+        trip();
+    }
+}
+
+/// Whether `in_use` bytes plus a new allocation of `size` bytes pass `limit`.
+fn passes(in_use: isize, size: isize, limit: usize) -> bool {
+    let total = in_use.saturating_add(size);
+    total > 0 && total as usize > limit
+}
+
+/// Before a large allocation (≥ [`FLUSH`]): trips when it would pass the limit, so that a
+/// request larger than the machine (which the system allocator refuses, and Rust then aborts
+/// on) ends with the guard's line instead.
+fn admit(size: isize) {
+    if size >= FLUSH
+        && !TRIPPED.load(Ordering::Relaxed)
+        && passes(
+            IN_USE.load(Ordering::Relaxed),
+            size,
+            LIMIT.load(Ordering::Relaxed),
+        )
+    {
         trip();
     }
 }
@@ -111,6 +134,7 @@ fn size(layout: Layout) -> isize {
 // on the memory returned.
 unsafe impl GlobalAlloc for MemoryGuard {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        admit(size(layout));
         let p = System.alloc(layout);
         if !p.is_null() && !TRIPPED.load(Ordering::Relaxed) {
             account(size(layout));
@@ -119,6 +143,7 @@ unsafe impl GlobalAlloc for MemoryGuard {
     }
 
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        admit(size(layout));
         let p = System.alloc_zeroed(layout);
         if !p.is_null() && !TRIPPED.load(Ordering::Relaxed) {
             account(size(layout));
@@ -134,10 +159,29 @@ unsafe impl GlobalAlloc for MemoryGuard {
     }
 
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        admit(isize::try_from(new_size).unwrap_or(isize::MAX) - size(layout));
         let p = System.realloc(ptr, layout, new_size);
         if !p.is_null() && !TRIPPED.load(Ordering::Relaxed) {
             account(isize::try_from(new_size).unwrap_or(isize::MAX) - size(layout));
         }
         p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_limit_is_passed_only_above_it() {
+        assert!(!passes(0, 100, 100));
+        assert!(passes(0, 101, 100));
+        assert!(passes(60, 41, 100));
+        // frees never pass it, and a count below zero (frees of memory counted elsewhere) is 0
+        assert!(!passes(200, -150, 100));
+        assert!(!passes(-50, 120, 100));
+        // no overflow at the extremes
+        assert!(passes(isize::MAX, isize::MAX, isize::MAX as usize - 1));
+        assert!(!passes(0, isize::MAX, usize::MAX));
     }
 }
