@@ -12,8 +12,9 @@
 //!   diagonally dominant with the largest Gershgorin margin, which bounds λ_min(Q_j) from below
 //!   (a linear program whose optimum has a closed form: one linear solve per block, O3).
 //!
-//! Either way Q is recomputed from the P found and its eigenvalues are computed, so every number
-//! reported is that of an actual pair (P, Q), with the residual of the equation.
+//! Either way Q is recomputed from the P found and λ_min(Q) is computed from it (for `lyap` on
+//! blocks of `DENSE_MIN` players or more as Weyl's lower bound 1 − ‖Q_j − I‖_F), so every
+//! number reported is that of an actual pair (P, Q), with the residual of the equation.
 
 mod bartels_stewart;
 mod dense;

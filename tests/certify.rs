@@ -366,7 +366,7 @@ mod with_sdp {
             let Some(rate) = r.rate else { continue };
             verified_cases += 1;
             let ev = r.evidence.unwrap();
-            let envelope = (ev.lambda_max_w_bound / ev.w_margin_proved).sqrt();
+            let envelope = nse_check::certify::decay_constant(&cp, &ev, rate, 0.0).unwrap();
             let (x_star, _) = lq_equilibrium(&game, &m, &b).unwrap();
             let horizon = (30.0 / rate).min(3000.0);
             let trajectories = assert_under_envelope(

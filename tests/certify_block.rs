@@ -121,7 +121,7 @@ fn block_certificates_are_sound_on_random_games() {
             compared += 1;
         }
         let ev = r.evidence.unwrap();
-        let envelope = (ev.lambda_max_w_bound / ev.w_margin_proved).sqrt();
+        let envelope = nse_check::certify::decay_constant(&cp, &ev, rate, 0.0).unwrap();
         let game = lq_game(&m, &b, 0.0, 10.0);
         let (x_star, _) = lq_equilibrium(&game, &m, &b).unwrap();
         let horizon = (10.0 / rate).min(300.0);

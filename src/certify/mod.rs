@@ -293,9 +293,6 @@ pub fn rate_result(rs: search::RateSearch<'_>) -> RateResult {
     }
 }
 
-/// Time after which ‖z(t)‖ ≤ ε for ‖z(0)‖ = 1, from the verified bounds
-/// λ_min ≥ w_margin, λ_max ≤ ‖·‖_F of the Lyapunov matrices and V(0) ≤ λ_max + ζ Σ δ_i(0)
-/// (ζ at the reported rate, [`CertProblem::zeta_at`]).
 /// C of ‖z(t)‖ ≤ C e^{−γt} for ‖z(0)‖ = 1: √(V(0)/λ_min(W)) with V(0) ≤ ‖W‖ + ζ Σ_i δ_i(0)
 /// (the bound [`time_to_epsilon`] inverts).
 pub fn decay_constant(cp: &CertProblem, ev: &Evidence, rate: f64, delta_sum0: f64) -> Option<f64> {
@@ -307,6 +304,9 @@ pub fn decay_constant(cp: &CertProblem, ev: &Evidence, rate: f64, delta_sum0: f6
     c.is_finite().then_some(c)
 }
 
+/// Time after which ‖z(t)‖ ≤ ε for ‖z(0)‖ = 1, from the verified bounds
+/// λ_min ≥ w_margin, λ_max ≤ ‖·‖_F of the Lyapunov matrices and V(0) ≤ λ_max + ζ Σ δ_i(0)
+/// (ζ at the reported rate, [`CertProblem::zeta_at`]).
 pub fn time_to_epsilon(
     cp: &CertProblem,
     ev: &Evidence,

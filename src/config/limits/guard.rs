@@ -60,11 +60,6 @@ pub fn arm(limit: u64, message: &str) {
     }
 }
 
-/// The heap bytes in use as counted so far (lags by less than [`FLUSH`] per thread).
-pub fn in_use() -> usize {
-    IN_USE.load(Ordering::Relaxed).max(0) as usize
-}
-
 /// Adds `delta` bytes to this thread's pending count and, past [`FLUSH`], to the shared count;
 /// checks the limit on growth.
 fn account(delta: isize) {
