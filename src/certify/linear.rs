@@ -15,7 +15,7 @@ const FAER_EIGENVALUES_FROM: usize = 128;
 pub fn spectral_abscissa(a: &DMatrix<f64>) -> Option<f64> {
     if a.nrows() >= FAER_EIGENVALUES_FROM && a.iter().all(|v| v.is_finite()) {
         let f = faer::Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)]);
-        let ev = f.eigenvalues_from_real().ok()?;
+        let ev = f.eigenvalues().ok()?;
         return Some(ev.iter().map(|c| c.re).fold(f64::NEG_INFINITY, f64::max));
     }
     let ev = complex_eigenvalues_within(a, 1_000_000)?;

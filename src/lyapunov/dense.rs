@@ -3,14 +3,15 @@
 //! instead of all N eigenvalues by implicit QR. nalgebra matrices are converted at the boundary
 //! (one copy each way).
 //!
-//! The Schur form stays nalgebra's: faer 0.21 keeps its real Schur form private (only
+//! The Schur form stays nalgebra's: faer (0.24) keeps its real Schur form private (only
 //! eigenvalues and eigenvectors are public). From `EIGENVECTORS_MIN` players on the Lyapunov
 //! equation is solved through faer's eigenvectors instead ([`lyapunov_by_eigenvectors`]),
-//! with Bartels–Stewart as the fallback when the residual shows an ill-conditioned V. Tried and rejected: a Newton iteration for the matrix
-//! sign function (LU inversions and products only), which on a random N = 200 problem
-//! (min Re λ(H_j) ≈ 9e-4, ‖P_j‖ ≈ 1e3) was slower than Bartels–Stewart with a residual 40 times
-//! larger (2.5e-14 against 6.4e-16; λ_min(Q) off by 9e-10 instead of 6e-11); and faer's
-//! tridiagonalisation, slower than nalgebra's below about 360 players (see [`tridiagonal`]).
+//! with Bartels–Stewart as the fallback when the residual shows an ill-conditioned V. Tried and
+//! rejected: a Newton iteration for the matrix sign function (LU inversions and products only),
+//! which on a random N = 200 problem (min Re λ(H_j) ≈ 9e-4, ‖P_j‖ ≈ 1e3) was slower than
+//! Bartels–Stewart with a residual 40 times larger (2.5e-14 against 6.4e-16; λ_min(Q) off by
+//! 9e-10 instead of 6e-11); tuning faer's shift count and deflation window (at most 5 % at
+//! N = 200, on one machine).
 
 use faer::{Accum, Mat, MatRef, Par};
 use nalgebra::DMatrix;
@@ -30,28 +31,18 @@ pub fn mul(lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>) -> Mat<f64> {
     out
 }
 
-/// From this size on [`tridiagonal`] uses faer's blocked reduction; below it nalgebra's
-/// unblocked one, which is faster while the matrix fits in cache (timed per reduction, `evd`
-/// scratch bench, release, one thread: N = 200 nalgebra 2.0–4.0 ms / faer 4.3–5.2 ms; N = 320
-/// 7.9 / 10.3 ms; N = 352 11–21 / 13–19 ms; N = 384 21–24 / 20–21 ms; N = 400 29 / 24 ms;
-/// N = 500 56 / 41 ms).
-const FAER_TRIDIAGONAL_MIN: usize = 384;
-
 /// The tridiagonal form (diagonal, subdiagonal) of a symmetric matrix (its lower triangle), by
-/// nalgebra's Householder reduction below [`FAER_TRIDIAGONAL_MIN`] and faer's blocked one from
-/// there (nalgebra's `symmetric_eigenvalues` took 5.2 ms at N = 200, most of it the implicit QR
-/// that bisection replaces here).
+/// faer's blocked Householder reduction (faer 0.24, release, one thread, `parts` scratch bench:
+/// N = 64 0.10 ms against nalgebra's 0.13 ms, N = 128 0.43 / 0.80 ms, N = 200 0.60 / 1.41 ms,
+/// N = 500 13 / 43 ms; with faer 0.21 nalgebra's was the faster one below 384 players).
+/// nalgebra's `symmetric_eigenvalues` took 5.2 ms at N = 200, most of it the implicit QR that
+/// bisection replaces here.
 fn tridiagonal(m: MatRef<'_, f64>) -> (Vec<f64>, Vec<f64>) {
     let n = m.nrows();
-    if n < FAER_TRIDIAGONAL_MIN {
-        let (d, e) =
-            nalgebra::linalg::SymmetricTridiagonal::new(to_nalgebra(m)).unpack_tridiagonal();
-        return (d.as_slice().to_vec(), e.as_slice().to_vec());
-    }
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::evd::tridiag;
     let mut a = m.to_owned();
-    let block = faer::linalg::qr::no_pivoting::factor::recommended_blocksize::<f64>(n, n);
+    let block = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(n, n);
     let mut householder = Mat::<f64>::zeros(block, n - 1);
     let mut buf = MemBuffer::new(tridiag::tridiag_in_place_scratch::<f64>(
         n,
