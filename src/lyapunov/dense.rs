@@ -196,6 +196,28 @@ pub fn lyapunov_by_eigenvectors(a: MatRef<'_, f64>) -> Option<(Mat<f64>, Vec<f64
     for &(ks, ka) in &blocks {
         let dk = d_block(ks, ka);
         for &(ls, lb) in &blocks {
+            if ka == 1 && lb == 1 {
+                // two real eigenvalues: (λ_k + λ_l) y_kl = g_kl
+                let value = g[(ks, ls)] / (re[ks] + re[ls]);
+                if !value.is_finite() {
+                    return None;
+                }
+                y[(ks, ls)] = value;
+                continue;
+            }
+            if ka == 2 && lb == 2 {
+                let gkl = [
+                    [g[(ks, ls)], g[(ks, ls + 1)]],
+                    [g[(ks + 1, ls)], g[(ks + 1, ls + 1)]],
+                ];
+                let x = sylvester_rotation_pair((re[ks], im[ks]), (re[ls], im[ls]), gkl)?;
+                for i in 0..2 {
+                    for j in 0..2 {
+                        y[(ks + i, ls + j)] = x[i][j];
+                    }
+                }
+                continue;
+            }
             let dl = d_block(ls, lb);
             // D_kᵀ Y_kl + Y_kl D_l = G_kl, as a Kronecker system of size ka·lb ≤ 4
             let m = ka * lb;
@@ -233,6 +255,40 @@ pub fn lyapunov_by_eigenvectors(a: MatRef<'_, f64>) -> Option<(Mat<f64>, Vec<f64
     Some((x, (0..n).map(|i| re[i]).collect()))
 }
 
+/// D_kᵀ Y + Y D_l = G for two 2×2 blocks D = aI + bJ of complex pairs a ± ib (J = [[0, 1],
+/// [−1, 0]], D_k = (a, b), D_l = (c, d)), in closed form. With s = a + c the equation is
+/// (sI + T)Y = G for T(Y) = −bJY + dYJ. The involution M(Y) = JYJ is symmetric in the
+/// Frobenius inner product and commutes with T; on its eigenspaces T = −(b + d)J· (M = +1) and
+/// T = (d − b)J· (M = −1), where (J·)² = −I, so with G± = (G ± JGJ)/2 and ω± = b ± d
+/// Y = Σ± (s G± + ω± J G±) / (s² + ω±²). Each part divides by |s + iω±|² after a product of
+/// size |s + iω±|, so the error is of the size of the solution's own conditioning, also when
+/// k = l (ω₋ = 0, the pair that meets the slowest mode). `None` when the equation is singular
+/// (s = 0 and b = ±d) or the result is not finite.
+fn sylvester_rotation_pair(
+    (a, b): (f64, f64),
+    (c, d): (f64, f64),
+    g: [[f64; 2]; 2],
+) -> Option<[[f64; 2]; 2]> {
+    let s = a + c;
+    // G₊ = [[p, q], [q, −p]], J G₊ = [[q, −p], [−p, −q]]
+    let (p, q) = (0.5 * (g[0][0] - g[1][1]), 0.5 * (g[0][1] + g[1][0]));
+    // G₋ = [[r, t], [−t, r]], J G₋ = [[−t, r], [−r, −t]]
+    let (r, t) = (0.5 * (g[0][0] + g[1][1]), 0.5 * (g[0][1] - g[1][0]));
+    let (wp, wm) = (b + d, b - d);
+    let (dp, dm) = (s * s + wp * wp, s * s + wm * wm);
+    let y = [
+        [
+            (s * p + wp * q) / dp + (s * r - wm * t) / dm,
+            (s * q - wp * p) / dp + (s * t + wm * r) / dm,
+        ],
+        [
+            (s * q - wp * p) / dp + (-s * t - wm * r) / dm,
+            (-s * p - wp * q) / dp + (s * r - wm * t) / dm,
+        ],
+    ];
+    y.iter().flatten().all(|v| v.is_finite()).then_some(y)
+}
+
 /// Gaussian elimination with partial pivoting on an m×m system (m ≤ 4), right side in column 4.
 fn solve_small(sys: &mut [[f64; 5]; 4], m: usize) -> Option<[f64; 4]> {
     for c in 0..m {
@@ -260,4 +316,47 @@ fn solve_small(sys: &mut [[f64; 5]; 4], m: usize) -> Option<[f64; 4]> {
         }
     }
     Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closed form of [`sylvester_rotation_pair`] solves D_kᵀ Y + Y D_l = G (residual
+    /// checked directly) on pairs with b = ±d and s small, where the denominator is smallest.
+    #[test]
+    fn the_rotation_pair_closed_form_solves_the_small_sylvester_equation() {
+        let block = |a: f64, b: f64| [[a, b], [-b, a]];
+        let cases = [
+            ((0.3, 1.7), (2.1, -0.4)),
+            ((1e-3, 2.0), (2e-3, 2.0)),
+            ((1e-3, 2.0), (2e-3, -2.0)),
+            ((5.0, 1e-6), (0.5, 7.0)),
+            ((1e-8, 1.0), (1e-8, 1.0)),
+        ];
+        for (k, &((a, b), (c, d))) in cases.iter().enumerate() {
+            let g = [[1.0 + k as f64, -0.5], [0.25, 2.0 - k as f64]];
+            let y = sylvester_rotation_pair((a, b), (c, d), g).unwrap();
+            let (dk, dl) = (block(a, b), block(c, d));
+            let scale = y.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            for i in 0..2 {
+                for j in 0..2 {
+                    // (D_kᵀ Y)_ij + (Y D_l)_ij
+                    let lhs: f64 = (0..2)
+                        .map(|p| dk[p][i] * y[p][j] + y[i][p] * dl[p][j])
+                        .sum();
+                    assert!(
+                        (lhs - g[i][j]).abs()
+                            <= 1e-14 * (1.0 + scale * (a.abs() + b.abs() + c.abs() + d.abs())),
+                        "case {k} ({i}, {j}): {lhs} against {}",
+                        g[i][j]
+                    );
+                }
+            }
+        }
+        // singular: s = 0 with b = d
+        assert!(
+            sylvester_rotation_pair((1.0, 2.0), (-1.0, 2.0), [[1.0, 0.0], [0.0, 1.0]]).is_none()
+        );
+    }
 }
