@@ -575,6 +575,7 @@ impl SimArgs {
             record_trajectory: self.output.out.is_some(),
             progress: true,
             own_estimate: self.own_estimate,
+            lyapunov: true,
         })
     }
 

@@ -34,7 +34,7 @@ fn simulate(p: &Problem, law: TriggerKind, options: &SimOptions) -> (SimReport, 
 fn each_run(p: &Problem, law: TriggerKind, runs: usize) -> Vec<RunOutput> {
     let (x, t) = prerequisites(p);
     let law0 = p.simulation.as_ref().unwrap().trigger;
-    let setup = sim::setup(p, &x, &t, OwnEstimate::Ode, law0).unwrap();
+    let setup = sim::setup(p, &x, &t, OwnEstimate::Ode, law0, true).unwrap();
     let seed = p.simulation.as_ref().unwrap().seed;
     (0..runs)
         .map(|r| {
@@ -193,6 +193,7 @@ fn assert_matches_reference(cost: &str) {
         &theorem,
         OwnEstimate::Ode,
         p.simulation.as_ref().unwrap().trigger,
+        true,
     )
     .unwrap();
     let mut law = trigger::law_for(TriggerKind::Periodic, &p.algorithm, p.players());
@@ -784,7 +785,8 @@ fn two_player_run(horizon: f64, law: TriggerKind, record: Record) -> RunOutput {
     let text = fast_two_player(horizon);
     let p = problem(&text);
     let (x, t) = prerequisites(&p);
-    let mut setup = sim::setup(&p, &x, &t, OwnEstimate::Ode, TriggerKind::Stochastic).unwrap();
+    let mut setup =
+        sim::setup(&p, &x, &t, OwnEstimate::Ode, TriggerKind::Stochastic, true).unwrap();
     // `run_law` puts the sampled theorem's k_v(h) here; these tests exercise the run's own
     // bookkeeping of the ratio, so any rate does
     setup.envelope_k_v = Some(0.1);
@@ -873,4 +875,32 @@ fn the_verdict_on_a_decimated_grid_is_the_same_on_the_example() {
     assert_eq!(r.series.times.len(), 1401);
     assert!(r.converged, "{:?}", r.verdict);
     assert_eq!(r.exit_code(), 0);
+}
+
+/// `SimOptions::lyapunov = false` (the suggestion's short simulation) drops V and the envelope
+/// and nothing else: the broadcasts, the communication rate and the errors are those of the
+/// run with V, to the bit (V is read, never fed back).
+#[test]
+fn a_simulation_without_v_differs_only_in_v() {
+    let p = random_example();
+    let (with, with_runs) = simulate(&p, TriggerKind::Stochastic, &SimOptions::default());
+    let (without, without_runs) = simulate(
+        &p,
+        TriggerKind::Stochastic,
+        &SimOptions {
+            lyapunov: false,
+            ..SimOptions::default()
+        },
+    );
+    assert!(with_runs.iter().all(|r| r.lyapunov.is_some()));
+    assert!(without_runs.iter().all(|r| r.lyapunov.is_none()));
+    assert!(without.envelope.max_ratio.is_none());
+    assert_eq!(with.communication_rate, without.communication_rate);
+    assert!(with.communication_rate.is_some_and(|g| g > 0.0));
+    assert_eq!(with.final_error, without.final_error);
+    let broadcasts = |r: &SimReport| r.players.iter().map(|pl| pl.broadcasts).collect::<Vec<_>>();
+    assert_eq!(broadcasts(&with), broadcasts(&without));
+    for (a, b) in with_runs.iter().zip(&without_runs) {
+        assert_eq!(a.error, b.error);
+    }
 }

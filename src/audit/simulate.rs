@@ -373,7 +373,14 @@ pub fn simulate(
     check_options(options)?;
     let sim = problem.simulation.as_ref().ok_or(SimError::NoSimulation)?;
     let kind = law.unwrap_or(sim.trigger);
-    let setup = setup(problem, x_star, theorems, options.own_estimate, kind)?;
+    let setup = setup(
+        problem,
+        x_star,
+        theorems,
+        options.own_estimate,
+        kind,
+        options.lyapunov,
+    )?;
     let runs = options.runs.unwrap_or(sim.runs);
     check_work(problem, &setup, &[kind], runs, "simulate")?;
     Ok(run_law(
@@ -434,7 +441,14 @@ pub fn compare(
 ) -> Result<(CompareReport, Vec<Vec<RunOutput>>), SimError> {
     check_options(options)?;
     let sim = problem.simulation.as_ref().ok_or(SimError::NoSimulation)?;
-    let setup = setup(problem, x_star, theorems, options.own_estimate, sim.trigger)?;
+    let setup = setup(
+        problem,
+        x_star,
+        theorems,
+        options.own_estimate,
+        sim.trigger,
+        options.lyapunov,
+    )?;
     let runs = options.runs.unwrap_or(sim.runs);
     check_work(problem, &setup, laws, runs, "compare")?;
     let mut reports = Vec::new();

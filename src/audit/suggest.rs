@@ -407,8 +407,10 @@ pub(crate) fn short_simulation(
     let sim = sim.clone();
     let problem = &problem;
     let runs = sim.runs.min(SHORT_RUNS);
+    // the communication rate is all it reads: no V, no envelope
     let options = crate::sim::SimOptions {
         runs: Some(runs),
+        lyapunov: false,
         ..Default::default()
     };
     let (x_star, theorems) =

@@ -59,6 +59,11 @@ pub struct SimOptions {
     pub progress: bool,
     /// y_ii by its ODE (the compact form, default) or y_ii = x_i.
     pub own_estimate: OwnEstimate,
+    /// Evaluate V of (Lyapunov) at every check and hold the runs to the envelope (default).
+    /// Off for a simulation that reads only the communication (the suggestion's short
+    /// simulation of `bounds`): V costs N³ a check against N² a step for the dynamics, 60–75 %
+    /// of `bounds` at 50 players, and its P_j are N Lyapunov solves.
+    pub lyapunov: bool,
 }
 
 impl Default for SimOptions {
@@ -69,6 +74,7 @@ impl Default for SimOptions {
             record_trajectory: false,
             progress: false,
             own_estimate: OwnEstimate::Ode,
+            lyapunov: true,
         }
     }
 }
@@ -137,13 +143,15 @@ pub fn grid_choice(
 }
 
 /// Builds the shared [`RunSetup`] of a problem; `law` is the configured law (its sampled
-/// theorem chooses the check period when the file gives none, see [`grid_choice`]).
+/// theorem chooses the check period when the file gives none, see [`grid_choice`]); V and the
+/// envelope only when `with_lyapunov` ([`SimOptions::lyapunov`]).
 pub fn setup<'a>(
     problem: &'a Problem,
     x_star: &DVector<f64>,
     theorems: &Theorems,
     own_estimate: OwnEstimate,
     law: TriggerKind,
+    with_lyapunov: bool,
 ) -> Result<RunSetup<'a>, SimError> {
     let theorem = &theorems.corrected;
     let sim = problem.simulation.as_ref().ok_or(SimError::NoSimulation)?;
@@ -162,12 +170,15 @@ pub fn setup<'a>(
     let (checks, steps_per_check) = grid(sim.horizon, step, check_period);
     // V = φ2 V1 + φ1 V2 + ζ Σ_i δ_i of (Lyapunov); ζ and the envelope's k_v are the sampled
     // theorem's for the law being run (set by `run_law`)
-    let lyapunov = lyap_p_blocks(g).map(|p_blocks| LyapunovWeights {
-        phi1: theorem.phi1,
-        phi2: theorem.phi2,
-        zeta: 0.0,
-        p_blocks,
-    });
+    let lyapunov = with_lyapunov
+        .then(|| lyap_p_blocks(g))
+        .flatten()
+        .map(|p_blocks| LyapunovWeights {
+            phi1: theorem.phi1,
+            phi2: theorem.phi2,
+            zeta: 0.0,
+            p_blocks,
+        });
     let x0 = sim.x0.clone();
     let y0: Vec<f64> = sim.y0.iter().flatten().cloned().collect();
     let x_star: Vec<f64> = x_star.iter().cloned().collect();
