@@ -17,7 +17,7 @@
 //! number reported is that of an actual pair (P, Q), with the residual of the equation.
 
 mod bartels_stewart;
-mod dense;
+pub(crate) mod dense;
 
 use bartels_stewart::{diagonal_blocks, schur_real_parts, solve_quasi_triangular};
 pub use bartels_stewart::{real_schur, solve_lyapunov};

@@ -10,6 +10,7 @@
 use nalgebra::DMatrix;
 use petgraph::algo::tarjan_scc;
 use petgraph::graph::DiGraph;
+use std::sync::OnceLock;
 use thiserror::Error;
 
 #[derive(Debug, Error, PartialEq)]
@@ -26,10 +27,20 @@ pub enum NetworkError {
     SelfLoop(usize),
 }
 
-/// A weighted digraph on players 0..n (printed 1-based).
-#[derive(Debug, Clone, PartialEq)]
+/// A weighted digraph on players 0..n (printed 1-based). Immutable once built, so the norms
+/// that cost O(N³) to O(N⁴) are computed once and kept (`bounds` asks for ‖H‖ once per
+/// candidate of its suggestion search, tens of times).
+#[derive(Debug, Clone)]
 pub struct Digraph {
     adjacency: DMatrix<f64>,
+    laplacian_norm: OnceLock<f64>,
+    estimate_matrix_norm: OnceLock<f64>,
+}
+
+impl PartialEq for Digraph {
+    fn eq(&self, other: &Self) -> bool {
+        self.adjacency == other.adjacency
+    }
 }
 
 impl Digraph {
@@ -54,7 +65,11 @@ impl Digraph {
                 }
             }
         }
-        Ok(Self { adjacency })
+        Ok(Self {
+            adjacency,
+            laplacian_norm: OnceLock::new(),
+            estimate_matrix_norm: OnceLock::new(),
+        })
     }
 
     pub fn players(&self) -> usize {
@@ -103,7 +118,9 @@ impl Digraph {
 
     /// ‖L‖, the induced 2-norm (largest singular value).
     pub fn laplacian_norm(&self) -> f64 {
-        spectral_norm(&self.laplacian())
+        *self
+            .laplacian_norm
+            .get_or_init(|| spectral_norm(&self.laplacian()))
     }
 
     /// The strongly connected components, each sorted, players 0-based, in a stable order.
@@ -148,15 +165,18 @@ impl Digraph {
     /// player): the exact maximum of ‖H_j‖ up to 100 players, the triangle inequality
     /// ‖L‖ + max_ij a_ij beyond (N blocks of N×N norms would cost O(N⁴)).
     pub fn estimate_matrix_norm(&self) -> f64 {
-        let n = self.players();
-        let triangle = self.laplacian_norm() + self.adjacency.iter().cloned().fold(0.0, f64::max);
-        if n > 100 {
-            return triangle;
-        }
-        let exact = (0..n)
-            .map(|j| spectral_norm(&self.estimate_block(j)))
-            .fold(0.0, f64::max);
-        exact.min(triangle)
+        *self.estimate_matrix_norm.get_or_init(|| {
+            let n = self.players();
+            let triangle =
+                self.laplacian_norm() + self.adjacency.iter().cloned().fold(0.0, f64::max);
+            if n > 100 {
+                return triangle;
+            }
+            let exact = (0..n)
+                .map(|j| spectral_norm(&self.estimate_block(j)))
+                .fold(0.0, f64::max);
+            exact.min(triangle)
+        })
     }
 
     /// Players that can reach every other through the pinning of block j, i.e. whether every
@@ -181,12 +201,22 @@ impl Digraph {
     }
 }
 
+/// From this size on [`spectral_norm`] takes the faer kernel of the large Lemma 1 blocks (a
+/// blocked product and tridiagonal reduction, then bisection for the top eigenvalue only).
+const FAER_NORM_MIN: usize = 32;
+
 /// Largest singular value of a dense matrix.
 pub fn spectral_norm(m: &DMatrix<f64>) -> f64 {
     // λ_max(MᵀM) through the symmetric eigensolver: only the largest eigenvalue is used, and it
     // is computed to high relative accuracy; cheaper than a full SVD for the sizes used here.
     if m.is_empty() {
         return 0.0;
+    }
+    if m.nrows().min(m.ncols()) >= FAER_NORM_MIN {
+        let f = crate::lyapunov::dense::to_faer(m);
+        if let Some(norm) = crate::lyapunov::dense::spectral_norm(f.as_ref()) {
+            return norm;
+        }
     }
     let gram = m.transpose() * m;
     let top = gram
