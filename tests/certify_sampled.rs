@@ -270,7 +270,7 @@ fn simulate_under_envelope(h_max: f64, ev: &nse_check::certify::Evidence, rate: 
         let x_star = DVector::from_vec(vec![3.0, 5.0, 7.0]);
         let theorems = nse_check::audit::theorems(&p).unwrap();
         let kind = p.simulation.as_ref().unwrap().trigger;
-        let setup = sim::setup(&p, &x_star, &theorems, OwnEstimate::Ode, kind).unwrap();
+        let setup = sim::setup(&p, &x_star, &theorems, OwnEstimate::Ode, kind, true).unwrap();
         let mut law = sim::trigger::law_for(kind, &p.algorithm, 3);
         let record = sim::dynamics::Record {
             events: false,
