@@ -151,8 +151,9 @@ impl State {
             // eᵀ P e = Σ_i e_i (column i of P)·e: the columns are contiguous (column-major),
             // so each product streams through memory (the rows, at a stride of N, made V the
             // cost of a check from about 30 players on)
+            let ev = nalgebra::DVectorView::from_slice(&e[..n], n);
             for i in 0..n {
-                v2 += e[i] * dot(p.column(i).as_slice(), &e[..n]);
+                v2 += e[i] * p.column(i).dot(&ev);
             }
         }
         let delta_sum = n as f64 * setup.delta0 * (-setup.eta * t).exp();
@@ -198,18 +199,4 @@ impl State {
         }
         None
     }
-}
-
-/// a · b with four partial sums, so that the compiler can keep them in vector registers.
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let (ac, ar) = a.split_at(a.len() - a.len() % 4);
-    let (bc, br) = b.split_at(ac.len());
-    for (x, y) in ac.chunks_exact(4).zip(bc.chunks_exact(4)) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    let tail: f64 = ar.iter().zip(br).map(|(x, y)| x * y).sum();
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
