@@ -79,15 +79,22 @@ pub struct LyapunovSummary {
     /// `DENSE_MIN` = 32 players or more, Weyl's lower bound 1 − ‖Q_j − I‖_F of it (Q_j = I + R_j
     /// with R_j the residual of the solve, so the two differ by at most ‖R_j‖_F, a few 1e-13
     /// where it was measured): a lower bound is what Theorem 1 needs of λ.
+    /// For the `diagonal` strategy on blocks of `DENSE_MIN` players or more, a proved lower bound
+    /// within 2δ of it (see `lambda_min_p`).
     pub lambda_min_q: f64,
     /// The Gershgorin lower bound min_i (Q_ii − Σ_{k≠i} |Q_ik|) of λ_min(Q).
     pub gershgorin_lower_bound_q: f64,
+    /// λ_m(P). On blocks of `DENSE_MIN` players or more this and λ_M(P), ‖PH‖ and the diagonal
+    /// strategy's λ_min(Q) are bounds on the safe side (below a smallest, above a largest
+    /// eigenvalue), each within 2δ = 4 (N + 2)² ε ‖M‖_F of the exact value (Lanczos estimates
+    /// proved by a Cholesky factorisation: `lyapunov/dense.rs`, `eigenvalue_bounds`); below that
+    /// size they are the eigenvalues of the symmetric QR, to rounding.
     pub lambda_min_p: f64,
     /// λ_M(P).
     pub lambda_max_p: f64,
     /// ‖P‖ (= λ_M(P) for P ≻ 0).
     pub norm_p: f64,
-    /// ‖P (L ⊗ I_N + B_0)‖.
+    /// ‖P (L ⊗ I_N + B_0)‖ (an upper bound within a relative 2δ at `DENSE_MIN` players or more).
     pub norm_ph: f64,
     /// max_j ‖H_jᵀ P_j + P_j H_j − Q_j‖_F / (2 ‖H_j‖_F ‖P_j‖_F + ‖Q_j‖_F), the normwise
     /// backward error of the solve (0 for the diagonal strategy, where Q is defined by P).
@@ -142,7 +149,7 @@ fn summarise_block(
 }
 
 /// From this block size on, a block is summarised by [`summarise_block_dense`] (products in faer,
-/// extreme eigenvalues by bisection on the tridiagonal form: see `lyapunov/dense.rs`); smaller
+/// extreme eigenvalues as proved bounds from Lanczos and Cholesky: see `lyapunov/dense.rs`); smaller
 /// blocks keep the nalgebra path, whose outputs are the stored reference outputs to the last bit
 /// (`tests/golden.rs`; the residual of a solve is a rounding-level number that any change of
 /// arithmetic changes entirely).
@@ -160,7 +167,11 @@ fn summarise_block_dense(
     eig: Option<f64>,
 ) -> Option<BlockResult> {
     let n = h.nrows();
-    let ph = dense::mul(p.as_ref(), h.as_ref());
+    let ph = match p_diagonal {
+        // row i of H times p_i: what the dense product computes, exactly, in N² flops
+        Some(d) => faer::Mat::from_fn(n, n, |i, k| d[i] * h[(i, k)]),
+        None => dense::mul(p.as_ref(), h.as_ref()),
+    };
     let q = faer::Mat::from_fn(n, n, |i, k| ph[(k, i)] + ph[(i, k)]);
     let (residual, lambda_min_q) = match q_target {
         Some(target) => {
@@ -171,7 +182,10 @@ fn summarise_block_dense(
             let residual = misfit / (2.0 * h.norm_l2() * p.norm_l2() + target.norm_l2());
             (residual, 1.0 - misfit)
         }
-        None => (0.0, dense::extremes(q.as_ref())?.0),
+        None => (
+            0.0,
+            dense::eigenvalue_bounds(q.as_ref(), dense::Ends::Lower)?.0,
+        ),
     };
     let (lambda_min_p, lambda_max_p) = match p_diagonal {
         Some(d) => (
@@ -583,8 +597,32 @@ mod tests {
             let misfit = (&q - &eye).norm();
             assert!(dense.lambda_min_q <= reference.lambda_min_q + 1e-15);
             assert!(reference.lambda_min_q - dense.lambda_min_q <= 2.0 * misfit + 1e-15);
-            close(dense.lambda_min_p, reference.lambda_min_p, "λ_min(P)", j);
-            close(dense.lambda_max_p, reference.lambda_max_p, "λ_max(P)", j);
+            // λ(P) and λ_min(Q) of the diagonal strategy are proved bounds, each within
+            // 2δ = 2 cholesky_backward_error(n, ‖M‖_F) of the eigenvalue, on the safe side
+            let below = |bound: f64, exact: f64, m: &DMatrix<f64>, what: &str| {
+                let two_delta = 2.0 * dense::cholesky_backward_error(n, m.norm());
+                let rounding = 1e-13 * exact.abs().max(m.norm());
+                assert!(
+                    bound <= exact + rounding,
+                    "block {j} {what}: {bound} above {exact}"
+                );
+                assert!(
+                    exact - bound <= two_delta + rounding,
+                    "block {j} {what}: {bound} vs {exact}"
+                );
+            };
+            below(
+                dense.lambda_min_p,
+                reference.lambda_min_p,
+                &reference.p,
+                "λ_min(P)",
+            );
+            below(
+                -dense.lambda_max_p,
+                -reference.lambda_max_p,
+                &reference.p,
+                "λ_max(P)",
+            );
             close(dense.norm_ph, reference.norm_ph, "‖PH‖", j);
             close(dense.gershgorin_q, reference.gershgorin_q, "Gershgorin", j);
             assert!(
@@ -597,11 +635,11 @@ mod tests {
             let pm = diagonal.p.clone();
             let q = &pm * &h + h.transpose() * &pm;
             let reference = summarise_block(&h, &pm, &q, None);
-            close(
+            below(
                 diagonal.lambda_min_q,
                 reference.lambda_min_q,
+                &q,
                 "diagonal λ_min(Q)",
-                j,
             );
             close(
                 diagonal.lambda_min_p,
@@ -616,22 +654,6 @@ mod tests {
                 j,
             );
             close(diagonal.norm_ph, reference.norm_ph, "diagonal ‖PH‖", j);
-        }
-    }
-
-    #[test]
-    fn bisection_extremes_match_the_symmetric_eigensolver() {
-        // 400: faer's blocked tridiagonal reduction (from FAER_TRIDIAGONAL_MIN)
-        for n in [1usize, 2, 5, 40, 400] {
-            let g = DMatrix::from_fn(n, n, |i, j| ((i * 31 + j * 17) as f64 * 0.61).sin());
-            let s = &g * g.transpose() - DMatrix::identity(n, n) * 0.5;
-            let ev = s.clone().symmetric_eigenvalues();
-            let lo = ev.iter().cloned().fold(f64::INFINITY, f64::min);
-            let hi = ev.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-            let (blo, bhi) = dense::extremes(dense::to_faer(&s).as_ref()).unwrap();
-            let scale = lo.abs().max(hi.abs());
-            assert!((blo - lo).abs() <= 1e-13 * scale, "n = {n}: {blo} vs {lo}");
-            assert!((bhi - hi).abs() <= 1e-13 * scale, "n = {n}: {bhi} vs {hi}");
         }
     }
 }

@@ -202,7 +202,8 @@ impl Digraph {
 }
 
 /// From this size on [`spectral_norm`] takes the faer kernel of the large Lemma 1 blocks (a
-/// blocked product and tridiagonal reduction, then bisection for the top eigenvalue only).
+/// blocked product, then a proved upper bound of its top eigenvalue, within a relative
+/// 4 (n + 2)² ε √n of it).
 const FAER_NORM_MIN: usize = 32;
 
 /// Largest singular value of a dense matrix.

@@ -1,7 +1,8 @@
-//! Kernels for the large blocks of Lemma 1 (N ≥ `DENSE_MIN`): products in faer, and the two
-//! extreme eigenvalues of a symmetric matrix by bisection on its tridiagonal form (Sturm counts)
-//! instead of all N eigenvalues by implicit QR. nalgebra matrices are converted at the boundary
-//! (one copy each way).
+//! Kernels for the large blocks of Lemma 1 (N ≥ `DENSE_MIN`): products in faer, and bounds on
+//! the extreme eigenvalues of a symmetric matrix instead of all N eigenvalues by implicit QR:
+//! Lanczos estimates, each proved on the safe side by one Cholesky factorisation
+//! ([`eigenvalue_bounds`]), with bisection on the tridiagonal form (Sturm counts) as the
+//! fallback. nalgebra matrices are converted at the boundary (one copy each way).
 //!
 //! The Schur form stays nalgebra's: faer (0.24) keeps its real Schur form private (only
 //! eigenvalues and eigenvectors are public). From `EIGENVECTORS_MIN` players on the Lyapunov
@@ -114,27 +115,240 @@ fn tridiagonal_eigenvalue(d: &[f64], e: &[f64], k: usize) -> Option<f64> {
     Some(0.5 * (lo + hi))
 }
 
-/// (λ_min, λ_max) of a symmetric matrix (its lower triangle).
-pub fn extremes(m: MatRef<'_, f64>) -> Option<(f64, f64)> {
-    let n = m.nrows();
-    if n == 0 {
-        return None;
-    }
-    let (d, e) = tridiagonal(m);
-    Some((
-        tridiagonal_eigenvalue(&d, &e, 0)?,
-        tridiagonal_eigenvalue(&d, &e, n - 1)?,
-    ))
+/// Which extreme eigenvalues a caller needs (Lanczos converges at each end at its own speed,
+/// slowly where the spectrum clusters, as at the bottom of a Gram matrix).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Ends {
+    Lower,
+    Upper,
+    Both,
 }
 
-/// The largest singular value, as √λ_max(MᵀM) (as [`crate::network::spectral_norm`] does).
+impl Ends {
+    fn lower(self) -> bool {
+        self != Ends::Upper
+    }
+    fn upper(self) -> bool {
+        self != Ends::Lower
+    }
+}
+
+/// (λ_min, λ_max) of a symmetric matrix by bisection on its tridiagonal form (its lower triangle
+/// is read), each to the last bits: the fallback of [`eigenvalue_bounds`]. The end not asked for
+/// is NaN.
+fn extremes_by_bisection(m: MatRef<'_, f64>, ends: Ends) -> Option<(f64, f64)> {
+    let n = m.nrows();
+    let (d, e) = tridiagonal(m);
+    let lo = if ends.lower() {
+        tridiagonal_eigenvalue(&d, &e, 0)?
+    } else {
+        f64::NAN
+    };
+    let hi = if ends.upper() {
+        tridiagonal_eigenvalue(&d, &e, n - 1)?
+    } else {
+        f64::NAN
+    };
+    Some((lo, hi))
+}
+
+/// The largest number of Lanczos steps [`lanczos_extremes`] takes before it gives up (and
+/// [`eigenvalue_bounds`] falls back to the tridiagonal reduction).
+const LANCZOS_STEPS_MAX: usize = 120;
+
+/// The extreme Ritz values (θ_min, θ_max) of a symmetric operator on ℝⁿ (`apply(q, w)` writes
+/// w = A q) from Lanczos with full reorthogonalisation (twice, against the whole basis), run
+/// until the ends asked for changed by at most `settle(θ)` in the last step, or the Krylov space
+/// became invariant; `None` when they did not settle within [`LANCZOS_STEPS_MAX`] steps. Only
+/// an estimate: the bounds are proved by [`cholesky_factor`]. The start vector is fixed, so the
+/// result is reproducible.
+fn lanczos_extremes(
+    n: usize,
+    mut apply: impl FnMut(MatRef<'_, f64>, faer::MatMut<'_, f64>),
+    ends: Ends,
+    settle: impl Fn(f64) -> f64,
+) -> Option<(f64, f64)> {
+    let steps = n.min(LANCZOS_STEPS_MAX);
+    let mut basis = Mat::<f64>::zeros(n, steps + 1);
+    // a start vector in general position (a Weyl sequence), with a component along every
+    // eigenvector unless the operator is special
+    let start = |i: usize| ((i as f64 + 1.0) * 0.754_877_666_246_692_8).fract() - 0.5 + 1e-3;
+    let norm0 = (0..n).map(|i| start(i).powi(2)).sum::<f64>().sqrt();
+    for i in 0..n {
+        basis[(i, 0)] = start(i) / norm0;
+    }
+    let (mut alpha, mut beta) = (Vec::with_capacity(steps), Vec::with_capacity(steps));
+    let mut w = Mat::<f64>::zeros(n, 1);
+    let mut coef = Mat::<f64>::zeros(steps + 1, 1);
+    let mut last: Option<(f64, f64)> = None;
+    for j in 0..steps {
+        apply(basis.as_ref().subcols(j, 1), w.as_mut());
+        let q = basis.as_ref().subcols(0, j + 1);
+        alpha.push((0..n).map(|i| basis[(i, j)] * w[(i, 0)]).sum::<f64>());
+        // w ← w − Q (Qᵀ w), twice ("twice is enough", Parlett)
+        for _ in 0..2 {
+            let mut c = coef.as_mut().subrows_mut(0, j + 1);
+            faer::linalg::matmul::matmul(
+                c.as_mut(),
+                Accum::Replace,
+                q.transpose(),
+                w.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+            faer::linalg::matmul::matmul(w.as_mut(), Accum::Add, q, c.as_ref(), -1.0, Par::Seq);
+        }
+        let b = w.norm_l2();
+        let theta = (
+            tridiagonal_eigenvalue(&alpha, &beta, 0)?,
+            tridiagonal_eigenvalue(&alpha, &beta, alpha.len() - 1)?,
+        );
+        let settled = last.is_some_and(|prev| {
+            (!ends.lower() || (theta.0 - prev.0).abs() <= settle(theta.0))
+                && (!ends.upper() || (theta.1 - prev.1).abs() <= settle(theta.1))
+        });
+        // b NaN counts as invariant: the loop stops, and the proof refuses what it found
+        let invariant = b.partial_cmp(&(f64::EPSILON * theta.0.abs().max(theta.1.abs())))
+            != Some(std::cmp::Ordering::Greater);
+        if settled || invariant {
+            return Some(theta);
+        }
+        last = Some(theta);
+        beta.push(b);
+        for i in 0..n {
+            basis[(i, j + 1)] = w[(i, 0)] / b;
+        }
+    }
+    None
+}
+
+/// The Cholesky factor L (lower) of sign·(M − c I) (M's lower triangle), when the factorisation
+/// runs to completion, which proves sign·(M − c I) ⪰ −δ I with δ = [`cholesky_backward_error`]
+/// (Higham, *Accuracy and Stability of Numerical Algorithms*, Thm 10.3, with
+/// ‖ |R̂ᵀ| |R̂| ‖₂ ≤ n ‖R̂ᵀR̂‖₂). Sequential: the blocks are already solved in parallel.
+fn cholesky_factor(m: MatRef<'_, f64>, c: f64, sign: f64) -> Option<Mat<f64>> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::cholesky::llt::factor;
+    let n = m.nrows();
+    let mut a = Mat::from_fn(n, n, |i, k| {
+        if k > i {
+            0.0
+        } else if i == k {
+            sign * (m[(i, i)] - c)
+        } else {
+            sign * m[(i, k)]
+        }
+    });
+    let mut buf = MemBuffer::new(factor::cholesky_in_place_scratch::<f64>(
+        n,
+        Par::Seq,
+        Default::default(),
+    ));
+    factor::cholesky_in_place(
+        a.as_mut(),
+        Default::default(),
+        Par::Seq,
+        MemStack::new(&mut buf),
+        Default::default(),
+    )
+    .ok()?;
+    Some(a)
+}
+
+/// δ with ‖ΔA‖₂ ≤ δ for the backward error of a Cholesky factorisation of A = ±(M − c I) that
+/// ran to completion, for ‖M‖₂ ≤ `scale` and |c| ≤ 2 `scale`: (n + 1) u · n ‖A + ΔA‖₂ with
+/// ‖A‖₂ ≤ 3 scale, u = ε/2, plus the rounding of M_ii − c; bounded by 2 (n + 2)² ε scale.
+pub(crate) fn cholesky_backward_error(n: usize, scale: f64) -> f64 {
+    2.0 * ((n + 2) as f64).powi(2) * f64::EPSILON * scale
+}
+
+/// An estimate of λ_min(M) for the proof of [`eigenvalue_bounds`]. For M ≻ 0 (its Cholesky
+/// factor L exists) Lanczos on M⁻¹ = L⁻ᵀL⁻¹ (two triangular solves a step), whose top is
+/// 1/λ_min(M) and well separated where M's bottom is clustered relative to ‖M‖ (as for the P_j
+/// of Lemma 1, whose condition numbers reach 10⁴ at 200 players, where Lanczos on M did not
+/// settle in 120 steps); otherwise Lanczos on M.
+fn lowest_ritz_value(m: MatRef<'_, f64>, settle: f64) -> Option<f64> {
+    use faer::linalg::triangular_solve::{
+        solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+    };
+    let n = m.nrows();
+    if let Some(l) = cholesky_factor(m, 0.0, 1.0) {
+        // |Δ(1/ν)| = |Δν| / ν²
+        let inverse = |q: MatRef<'_, f64>, mut w: faer::MatMut<'_, f64>| {
+            w.copy_from(q);
+            solve_lower_triangular_in_place(l.as_ref(), w.as_mut(), Par::Seq);
+            solve_upper_triangular_in_place(l.transpose(), w.as_mut(), Par::Seq);
+        };
+        if let Some((_, nu)) = lanczos_extremes(n, inverse, Ends::Upper, |nu| settle * nu * nu) {
+            if nu > 0.0 && nu.is_finite() {
+                return Some(1.0 / nu);
+            }
+        }
+    }
+    lanczos_extremes(n, product(m), Ends::Lower, |_| settle).map(|t| t.0)
+}
+
+/// w = M q.
+fn product(m: MatRef<'_, f64>) -> impl FnMut(MatRef<'_, f64>, faer::MatMut<'_, f64>) + '_ {
+    move |q, w| faer::linalg::matmul::matmul(w, Accum::Replace, m, q, 1.0, Par::Seq)
+}
+
+/// Bounds (lo, hi) with lo ≤ λ_min(M) and λ_max(M) ≤ hi for a symmetric M (its lower
+/// triangle), for the ends asked for (the other is NaN), each within 2δ = 4 (n + 2)² ε ‖M‖_F
+/// of the eigenvalue (3.6e-11 ‖M‖_F at n = 200). An estimate θ of each end (Lanczos, O(n²) a
+/// step: [`lanczos_extremes`], [`lowest_ritz_value`]) is moved out by δ to c = θ ∓ δ, and
+/// Cholesky's factorisation of ±(M − c I) running to completion proves ±(M − c I) ⪰ −δ I, so
+/// θ_min − 2δ and θ_max + 2δ are bounds. That is n³/3 flops per end (n³/3 more for the lower
+/// end's inverse) at the speed of a blocked factorisation, where the tridiagonal reduction
+/// takes 4n³/3 at half of it. When an estimate does not settle or a factorisation fails, the
+/// ends come from bisection on the tridiagonal form ([`extremes_by_bisection`], to the last
+/// bits).
+pub fn eigenvalue_bounds(m: MatRef<'_, f64>, ends: Ends) -> Option<(f64, f64)> {
+    if m.nrows() == 0 {
+        return None;
+    }
+    proved_bounds(m, ends).or_else(|| extremes_by_bisection(m, ends))
+}
+
+/// The Lanczos and Cholesky bounds of [`eigenvalue_bounds`], `None` when an estimate does not
+/// settle or a factorisation fails.
+fn proved_bounds(m: MatRef<'_, f64>, ends: Ends) -> Option<(f64, f64)> {
+    // ‖M‖_F ≥ ‖M‖₂, and c = θ ∓ δ has |c| ≤ 2 ‖M‖_F
+    let d = cholesky_backward_error(m.nrows(), m.norm_l2());
+    if !(d > 0.0 && d.is_finite()) {
+        return None;
+    }
+    let lo = if ends.lower() {
+        let theta = lowest_ritz_value(m, 0.1 * d)?;
+        cholesky_factor(m, theta - d, 1.0)?;
+        theta - 2.0 * d
+    } else {
+        f64::NAN
+    };
+    let hi = if ends.upper() {
+        let theta = lanczos_extremes(m.nrows(), product(m), Ends::Upper, |_| 0.1 * d)?.1;
+        cholesky_factor(m, theta + d, -1.0)?;
+        theta + 2.0 * d
+    } else {
+        f64::NAN
+    };
+    Some((lo, hi))
+}
+
+/// Bounds on (λ_min, λ_max) of a symmetric matrix: [`eigenvalue_bounds`] at both ends.
+pub fn extremes(m: MatRef<'_, f64>) -> Option<(f64, f64)> {
+    eigenvalue_bounds(m, Ends::Both)
+}
+
+/// The largest singular value, as √λ_max(MᵀM) with λ_max the upper bound of
+/// [`eigenvalue_bounds`] (so an upper bound of ‖M‖₂ within a relative 2 (n + 2)² ε ‖MᵀM‖_F /
+/// ‖M‖₂²).
 pub fn spectral_norm(m: MatRef<'_, f64>) -> Option<f64> {
     if m.nrows() == 0 || m.ncols() == 0 {
         return Some(0.0);
     }
     let gram = mul(m.transpose(), m);
-    let (d, e) = tridiagonal(gram.as_ref());
-    let top = tridiagonal_eigenvalue(&d, &e, d.len() - 1)?;
+    let top = eigenvalue_bounds(gram.as_ref(), Ends::Upper)?.1;
     Some(top.max(0.0).sqrt())
 }
 
@@ -321,6 +535,101 @@ fn solve_small(sys: &mut [[f64; 5]; 4], m: usize) -> Option<[f64; 4]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Symmetric test matrices of size n: indefinite (GGᵀ − I/2), a Gram matrix with a cluster
+    /// at 0, an SPD matrix with a spread bottom (eigenvalues 10⁻³(1 + k/n) for k < n/2, then up
+    /// to 10³: the shape of Lemma 1's P_j) in a rotated basis, and the same with the n/2 bottom
+    /// eigenvalues clustered within 5 %, where Lanczos on M⁻¹ settles before it converges (at
+    /// n = 200 its estimate is 5.5 times 2δ above λ_min: the factorisation must refuse it).
+    fn test_matrices(n: usize) -> Vec<(&'static str, nalgebra::DMatrix<f64>)> {
+        let g = DMatrix::from_fn(n, n, |i, j| ((i * 31 + j * 17) as f64 * 0.61).sin());
+        let indefinite = &g * g.transpose() - DMatrix::identity(n, n) * 0.5;
+        let thin = DMatrix::from_fn(n, n.div_ceil(3), |i, j| {
+            ((i * 7 + j * 13) as f64 * 0.37).cos()
+        });
+        let gram = &thin * thin.transpose();
+        let q = nalgebra::linalg::QR::new(g.clone()).q();
+        let spd = |cluster: f64| {
+            let spread = DMatrix::from_diagonal(&nalgebra::DVector::from_fn(n, |k, _| {
+                if k < n / 2 {
+                    1e-3 * (1.0 + k as f64 / cluster)
+                } else {
+                    1e3 * (k as f64 / n as f64).powi(4)
+                }
+            }));
+            let m = &q * spread * q.transpose();
+            (&m + m.transpose()) * 0.5
+        };
+        vec![
+            ("indefinite", indefinite),
+            ("gram", gram),
+            ("spread", spd(n as f64)),
+            ("clustered", spd(10.0 * n as f64)),
+        ]
+    }
+
+    /// [`eigenvalue_bounds`] encloses the extreme eigenvalues (nalgebra's, accurate to
+    /// n ε ‖M‖₂) within its stated 2δ, by the proved path (not the bisection fallback) on every
+    /// matrix of [`test_matrices`] from 5 rows on; and a factorisation of M − c I with c past
+    /// λ_min by a hair fails, so a completed one is evidence.
+    #[test]
+    fn the_lanczos_bounds_enclose_the_extreme_eigenvalues() {
+        for n in [1usize, 2, 5, 40, 200] {
+            for (name, m) in test_matrices(n) {
+                let ev = m.clone().symmetric_eigenvalues();
+                let lo = ev.iter().cloned().fold(f64::INFINITY, f64::min);
+                let hi = ev.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                let scale = lo.abs().max(hi.abs());
+                // nalgebra's rounding, and bisection's pivot guard on the zero matrix
+                let reference = 4.0 * n as f64 * f64::EPSILON * scale + 4.0 * f64::MIN_POSITIVE;
+                let mf = to_faer(&m);
+                let two_delta = 2.0 * cholesky_backward_error(n, m.norm());
+                let (blo, bhi) = extremes(mf.as_ref()).unwrap();
+                assert!(
+                    blo <= lo + reference,
+                    "{name} n = {n}: {blo} above λ_min {lo}"
+                );
+                assert!(
+                    lo - blo <= two_delta + reference,
+                    "{name} n = {n}: {blo} vs {lo}"
+                );
+                assert!(
+                    bhi >= hi - reference,
+                    "{name} n = {n}: {bhi} below λ_max {hi}"
+                );
+                assert!(
+                    bhi - hi <= two_delta + reference,
+                    "{name} n = {n}: {bhi} vs {hi}"
+                );
+                if n >= 5 && name != "clustered" {
+                    let (plo, phi) = proved_bounds(mf.as_ref(), Ends::Both)
+                        .unwrap_or_else(|| panic!("{name} n = {n}: fell back to bisection"));
+                    assert_eq!((plo, phi), (blo, bhi));
+                    // one end at a time gives the same bound
+                    assert_eq!(eigenvalue_bounds(mf.as_ref(), Ends::Lower).unwrap().0, blo);
+                    assert_eq!(eigenvalue_bounds(mf.as_ref(), Ends::Upper).unwrap().1, bhi);
+                    let hair = 1e-6 * (hi - lo);
+                    assert!(cholesky_factor(mf.as_ref(), lo + hair, 1.0).is_none());
+                    assert!(cholesky_factor(mf.as_ref(), hi - hair, -1.0).is_none());
+                }
+            }
+        }
+    }
+
+    /// The fallback: bisection on the tridiagonal form gives both extremes to the last bits.
+    #[test]
+    fn bisection_extremes_match_the_symmetric_eigensolver() {
+        for n in [1usize, 2, 5, 40, 400] {
+            let (_, s) = test_matrices(n).swap_remove(0);
+            let ev = s.clone().symmetric_eigenvalues();
+            let lo = ev.iter().cloned().fold(f64::INFINITY, f64::min);
+            let hi = ev.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            let (blo, bhi) = extremes_by_bisection(to_faer(&s).as_ref(), Ends::Both).unwrap();
+            let scale = lo.abs().max(hi.abs());
+            assert!((blo - lo).abs() <= 1e-13 * scale, "n = {n}: {blo} vs {lo}");
+            assert!((bhi - hi).abs() <= 1e-13 * scale, "n = {n}: {bhi} vs {hi}");
+        }
+    }
 
     /// The closed form of [`sylvester_rotation_pair`] solves D_kᵀ Y + Y D_l = G (residual
     /// checked directly) on pairs with b = ±d and s small, where the denominator is smallest.
