@@ -6,25 +6,45 @@ use super::lmi::{closed_loop_matrix, LqSystem};
 use crate::game::Game;
 use nalgebra::{DMatrix, DVector};
 
-/// From this dimension on, [`spectral_abscissa`] uses faer's multishift QR (with aggressive
-/// early deflation) instead of nalgebra's double-shift QR: at dim 420 (N = 20 in continuous
-/// mode) nalgebra's took most of a `certify` run.
-const FAER_EIGENVALUES_FROM: usize = 128;
+/// From this dimension on, [`complex_eigenvalues`] and [`spectral_abscissa`] use faer's
+/// multishift QR (with aggressive early deflation) instead of nalgebra's double-shift QR: at
+/// dim 420 (N = 20 in continuous mode) nalgebra's took most of a `certify` run, and at dim 110
+/// (the lifted map of `h_linearised` at N = 10) most of a `bounds` run.
+const FAER_EIGENVALUES_FROM: usize = 64;
+
+/// The eigenvalues by faer (no eigenvectors), for [`FAER_EIGENVALUES_FROM`] rows or more.
+fn faer_eigenvalues(a: &DMatrix<f64>) -> Option<DVector<nalgebra::Complex<f64>>> {
+    let f = faer::Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)]);
+    let ev = f.eigenvalues().ok()?;
+    let out = DVector::from_iterator(
+        ev.len(),
+        ev.iter().map(|c| nalgebra::Complex::new(c.re, c.im)),
+    );
+    out.iter()
+        .all(|c| c.re.is_finite() && c.im.is_finite())
+        .then_some(out)
+}
 
 /// max Re λ(A), by the real Schur form. `None` when the QR iteration does not converge.
 pub fn spectral_abscissa(a: &DMatrix<f64>) -> Option<f64> {
-    if a.nrows() >= FAER_EIGENVALUES_FROM && a.iter().all(|v| v.is_finite()) {
-        let f = faer::Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)]);
-        let ev = f.eigenvalues().ok()?;
-        return Some(ev.iter().map(|c| c.re).fold(f64::NEG_INFINITY, f64::max));
-    }
-    let ev = complex_eigenvalues_within(a, 1_000_000)?;
+    let ev = if a.nrows() >= FAER_EIGENVALUES_FROM {
+        complex_eigenvalues(a)?
+    } else {
+        complex_eigenvalues_within(a, 1_000_000)?
+    };
     Some(ev.iter().map(|c| c.re).fold(f64::NEG_INFINITY, f64::max))
 }
 
-/// The eigenvalues of A by the real Schur form, at most 1000 + 100·dim QR iterations per
-/// tolerance. `None` when the QR iteration does not converge or A has a non-finite entry.
+/// The eigenvalues of A by the real Schur form (faer's from [`FAER_EIGENVALUES_FROM`] rows on;
+/// below, nalgebra's with at most 1000 + 100·dim QR iterations per tolerance). `None` when the
+/// QR iteration does not converge or A has a non-finite entry.
 pub fn complex_eigenvalues(a: &DMatrix<f64>) -> Option<DVector<nalgebra::Complex<f64>>> {
+    if !a.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    if a.nrows() >= FAER_EIGENVALUES_FROM {
+        return faer_eigenvalues(a);
+    }
     complex_eigenvalues_within(a, 1000 + 100 * a.nrows())
 }
 
