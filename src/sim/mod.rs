@@ -19,7 +19,6 @@ pub use dynamics::{Failure, LyapunovWeights, OwnEstimate, Record, RunOutput, Run
 pub use reduce::Reduction;
 
 use crate::config::{Problem, TriggerKind};
-use crate::lyapunov::solve_lyapunov;
 use crate::network::Digraph;
 use crate::theorem::Theorems;
 use nalgebra::{DMatrix, DVector};
@@ -80,13 +79,14 @@ impl Default for SimOptions {
 }
 
 /// The P_j of the `lyap` strategy of Lemma 1: H_jᵀ P_j + P_j H_j = I, one per estimated player j
-/// (H_j = L + diag(a_·j), see [`crate::network`]). `None` when a block cannot be solved.
+/// (H_j = L + diag(a_·j), see [`crate::network`]), as `bounds` solves them
+/// ([`crate::lyapunov::lemma1_with_blocks`]: the blocks in parallel, faer's kernels from 32
+/// players on; it was a sequential nalgebra solve, 10 s at 200 players). `None` when a block
+/// cannot be solved.
 pub fn lyap_p_blocks(network: &Digraph) -> Option<Vec<DMatrix<f64>>> {
-    let n = network.players();
-    let identity = DMatrix::<f64>::identity(n, n);
-    (0..n)
-        .map(|j| solve_lyapunov(&network.estimate_block(j), &identity).map(|(p, _)| p))
-        .collect()
+    crate::lyapunov::lemma1_with_blocks(network, crate::lyapunov::PStrategy::Lyap)
+        .ok()
+        .map(|(_, blocks)| blocks)
 }
 
 /// The effective time grid: `checks` checks of `check_period` after t = 0 (the last at or
@@ -279,4 +279,34 @@ pub fn monte_carlo(
     // runs ≥ 1, so run 0 was simulated
     let first = first.unwrap_or_else(|| one(0));
     (reduction, first)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The simulator's P_j solve H_jᵀ P_j + P_j H_j = I on both sides of the dense-kernel size
+    /// (5 and 40 players: nalgebra's Bartels–Stewart, then faer's products).
+    #[test]
+    fn the_p_blocks_solve_lemma_1s_lyapunov_equation() {
+        for n in [5usize, 40] {
+            let mut a = DMatrix::zeros(n, n);
+            for i in 0..n {
+                a[((i + 1) % n, i)] = 1.0;
+                a[((i + 3) % n, i)] = 0.5 + (i % 3) as f64 * 0.25;
+            }
+            let g = Digraph::from_adjacency(a).unwrap();
+            let blocks = lyap_p_blocks(&g).unwrap();
+            assert_eq!(blocks.len(), n);
+            for (j, p) in blocks.iter().enumerate() {
+                let h = g.estimate_block(j);
+                let misfit = h.transpose() * p + p * &h - DMatrix::<f64>::identity(n, n);
+                assert!(
+                    misfit.norm() <= 1e-12 * p.norm(),
+                    "n = {n}, block {j}: {}",
+                    misfit.norm()
+                );
+            }
+        }
+    }
 }
