@@ -156,8 +156,8 @@ fn extremes_by_bisection(m: MatRef<'_, f64>, ends: Ends) -> Option<(f64, f64)> {
 /// [`eigenvalue_bounds`] falls back to the tridiagonal reduction).
 const LANCZOS_STEPS_MAX: usize = 120;
 
-/// The extreme Ritz values (θ_min, θ_max) of a symmetric operator on ℝⁿ (`apply(q, w)` writes
-/// w = A q) from Lanczos with full reorthogonalisation (twice, against the whole basis), run
+/// The extreme Ritz values (θ_min, θ_max) (the end not asked for NaN) of a symmetric operator
+/// on ℝⁿ (`apply(q, w)` writes w = A q) from Lanczos with full reorthogonalisation (twice, against the whole basis), run
 /// until the ends asked for changed by at most `settle(θ)` in the last step, or the Krylov space
 /// became invariant; `None` when they did not settle within [`LANCZOS_STEPS_MAX`] steps. Only
 /// an estimate: the bounds are proved by [`cholesky_factor`]. The start vector is fixed, so the
@@ -199,17 +199,29 @@ fn lanczos_extremes(
             faer::linalg::matmul::matmul(w.as_mut(), Accum::Add, q, c.as_ref(), -1.0, Par::Seq);
         }
         let b = w.norm_l2();
+        // only the ends asked for (the bisection on T_j is a tenth of the cost otherwise)
         let theta = (
-            tridiagonal_eigenvalue(&alpha, &beta, 0)?,
-            tridiagonal_eigenvalue(&alpha, &beta, alpha.len() - 1)?,
+            if ends.lower() {
+                tridiagonal_eigenvalue(&alpha, &beta, 0)?
+            } else {
+                f64::NAN
+            },
+            if ends.upper() {
+                tridiagonal_eigenvalue(&alpha, &beta, alpha.len() - 1)?
+            } else {
+                f64::NAN
+            },
         );
         let settled = last.is_some_and(|prev| {
             (!ends.lower() || (theta.0 - prev.0).abs() <= settle(theta.0))
                 && (!ends.upper() || (theta.1 - prev.1).abs() <= settle(theta.1))
         });
         // b NaN counts as invariant: the loop stops, and the proof refuses what it found
-        let invariant = b.partial_cmp(&(f64::EPSILON * theta.0.abs().max(theta.1.abs())))
-            != Some(std::cmp::Ordering::Greater);
+        let size = [theta.0, theta.1]
+            .into_iter()
+            .filter(|t| !t.is_nan())
+            .fold(0.0f64, |m, t| m.max(t.abs()));
+        let invariant = b.partial_cmp(&(f64::EPSILON * size)) != Some(std::cmp::Ordering::Greater);
         if settled || invariant {
             return Some(theta);
         }
@@ -265,8 +277,8 @@ pub(crate) fn cholesky_backward_error(n: usize, scale: f64) -> f64 {
 /// An estimate of λ_min(M) for the proof of [`eigenvalue_bounds`]. For M ≻ 0 (its Cholesky
 /// factor L exists) Lanczos on M⁻¹ = L⁻ᵀL⁻¹ (two triangular solves a step), whose top is
 /// 1/λ_min(M) and well separated where M's bottom is clustered relative to ‖M‖ (as for the P_j
-/// of Lemma 1, whose condition numbers reach 10⁴ at 200 players, where Lanczos on M did not
-/// settle in 120 steps); otherwise Lanczos on M.
+/// of Lemma 1, condition numbers up to 2.5·10⁴ at 200 players, where Lanczos on M took three
+/// times as long); otherwise Lanczos on M.
 fn lowest_ritz_value(m: MatRef<'_, f64>, settle: f64) -> Option<f64> {
     use faer::linalg::triangular_solve::{
         solve_lower_triangular_in_place, solve_upper_triangular_in_place,
