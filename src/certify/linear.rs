@@ -35,7 +35,7 @@ pub fn spectral_abscissa(a: &DMatrix<f64>) -> Option<f64> {
     Some(ev.iter().map(|c| c.re).fold(f64::NEG_INFINITY, f64::max))
 }
 
-/// The eigenvalues of A by the real Schur form (faer's from [`FAER_EIGENVALUES_FROM`] rows on;
+/// The eigenvalues of A by the real Schur form (faer's from `FAER_EIGENVALUES_FROM` = 64 rows on;
 /// below, nalgebra's with at most 1000 + 100·dim QR iterations per tolerance). `None` when the
 /// QR iteration does not converge or A has a non-finite entry.
 pub fn complex_eigenvalues(a: &DMatrix<f64>) -> Option<DVector<nalgebra::Complex<f64>>> {
