@@ -623,7 +623,12 @@ mod tests {
                 &reference.p,
                 "λ_max(P)",
             );
+            // ‖PH‖ is an upper bound (of the reference's, to its rounding), within 1e-10
             close(dense.norm_ph, reference.norm_ph, "‖PH‖", j);
+            assert!(
+                dense.norm_ph >= reference.norm_ph * (1.0 - 1e-13),
+                "block {j} ‖PH‖"
+            );
             close(dense.gershgorin_q, reference.gershgorin_q, "Gershgorin", j);
             assert!(
                 dense.residual < 1e-14,
@@ -654,6 +659,10 @@ mod tests {
                 j,
             );
             close(diagonal.norm_ph, reference.norm_ph, "diagonal ‖PH‖", j);
+            assert!(
+                diagonal.norm_ph >= reference.norm_ph * (1.0 - 1e-13),
+                "block {j} diagonal ‖PH‖"
+            );
         }
     }
 }
