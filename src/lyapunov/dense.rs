@@ -325,13 +325,15 @@ pub fn eigenvalue_bounds(m: MatRef<'_, f64>, ends: Ends) -> Option<(f64, f64)> {
 /// The Lanczos and Cholesky bounds of [`eigenvalue_bounds`], `None` when an estimate does not
 /// settle or a factorisation fails.
 fn proved_bounds(m: MatRef<'_, f64>, ends: Ends) -> Option<(f64, f64)> {
-    // ‖M‖_F ≥ ‖M‖₂, and c = θ ∓ δ has |c| ≤ 2 ‖M‖_F
-    let d = cholesky_backward_error(m.nrows(), m.norm_l2());
+    // ‖M‖_F ≥ ‖M‖₂; an estimate with |θ| ≤ ‖M‖_F gives |c| = |θ ∓ δ| ≤ 2 ‖M‖_F, as δ needs
+    let frobenius = m.norm_l2();
+    let d = cholesky_backward_error(m.nrows(), frobenius);
     if !(d > 0.0 && d.is_finite()) {
         return None;
     }
+    let within = |theta: f64| (theta.abs() <= frobenius).then_some(theta);
     let lo = if ends.lower() {
-        let theta = lowest_ritz_value(m, 0.1 * d)?;
+        let theta = within(lowest_ritz_value(m, 0.1 * d)?)?;
         cholesky_factor(m, theta - d, 1.0)?;
         theta - 2.0 * d
     } else {
@@ -339,6 +341,7 @@ fn proved_bounds(m: MatRef<'_, f64>, ends: Ends) -> Option<(f64, f64)> {
     };
     let hi = if ends.upper() {
         let theta = lanczos_extremes(m.nrows(), product(m), Ends::Upper, |_| 0.1 * d)?.1;
+        let theta = within(theta)?;
         cholesky_factor(m, theta + d, -1.0)?;
         theta + 2.0 * d
     } else {
