@@ -27,11 +27,7 @@ fn faer_eigenvalues(a: &DMatrix<f64>) -> Option<DVector<nalgebra::Complex<f64>>>
 
 /// max Re λ(A), by the real Schur form. `None` when the QR iteration does not converge.
 pub fn spectral_abscissa(a: &DMatrix<f64>) -> Option<f64> {
-    let ev = if a.nrows() >= FAER_EIGENVALUES_FROM {
-        complex_eigenvalues(a)?
-    } else {
-        complex_eigenvalues_within(a, 1_000_000)?
-    };
+    let ev = complex_eigenvalues_within(a, 1_000_000)?;
     Some(ev.iter().map(|c| c.re).fold(f64::NEG_INFINITY, f64::max))
 }
 
@@ -39,23 +35,20 @@ pub fn spectral_abscissa(a: &DMatrix<f64>) -> Option<f64> {
 /// below, nalgebra's with at most 1000 + 100·dim QR iterations per tolerance). `None` when the
 /// QR iteration does not converge or A has a non-finite entry.
 pub fn complex_eigenvalues(a: &DMatrix<f64>) -> Option<DVector<nalgebra::Complex<f64>>> {
-    if !a.iter().all(|v| v.is_finite()) {
-        return None;
-    }
-    if a.nrows() >= FAER_EIGENVALUES_FROM {
-        return faer_eigenvalues(a);
-    }
     complex_eigenvalues_within(a, 1000 + 100 * a.nrows())
 }
 
-/// The eigenvalues of A by the real Schur form, at most `max_iterations` QR iterations per
-/// tolerance.
+/// The eigenvalues of A by the real Schur form: faer's from [`FAER_EIGENVALUES_FROM`] rows on,
+/// below that nalgebra's with at most `max_iterations` QR iterations per tolerance.
 fn complex_eigenvalues_within(
     a: &DMatrix<f64>,
     max_iterations: usize,
 ) -> Option<DVector<nalgebra::Complex<f64>>> {
     if !a.iter().all(|v| v.is_finite()) {
         return None;
+    }
+    if a.nrows() >= FAER_EIGENVALUES_FROM {
+        return faer_eigenvalues(a);
     }
     // nalgebra's QR iteration can stall with a tolerance at machine epsilon (it then runs to
     // `max_iterations`); relax it stepwise

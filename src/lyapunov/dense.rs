@@ -157,9 +157,9 @@ fn extremes_by_bisection(m: MatRef<'_, f64>, ends: Ends) -> Option<(f64, f64)> {
 const LANCZOS_STEPS_MAX: usize = 120;
 
 /// The extreme Ritz values (θ_min, θ_max) (the end not asked for NaN) of a symmetric operator
-/// on ℝⁿ (`apply(q, w)` writes w = A q) from Lanczos with full reorthogonalisation (twice, against the whole basis), run
-/// until the ends asked for changed by at most `settle(θ)` in the last step, or the Krylov space
-/// became invariant; `None` when they did not settle within [`LANCZOS_STEPS_MAX`] steps. Only
+/// on ℝⁿ (`apply(q, w)` writes w = A q) from Lanczos with full reorthogonalisation (twice,
+/// against the whole basis), run until the ends asked for changed by at most `settle(θ)` in the
+/// last step, or the Krylov space became invariant; `None` when they did not settle within [`LANCZOS_STEPS_MAX`] steps. Only
 /// an estimate: the bounds are proved by [`cholesky_factor`]. The start vector is fixed, so the
 /// result is reproducible.
 fn lanczos_extremes(
@@ -184,7 +184,12 @@ fn lanczos_extremes(
     for j in 0..steps {
         apply(basis.as_ref().subcols(j, 1), w.as_mut());
         let q = basis.as_ref().subcols(0, j + 1);
-        alpha.push((0..n).map(|i| basis[(i, j)] * w[(i, 0)]).sum::<f64>());
+        alpha.push(faer::linalg::matmul::dot::inner_prod(
+            basis.col(j).transpose(),
+            faer::Conj::No,
+            w.col(0),
+            faer::Conj::No,
+        ));
         // w ← w − Q (Qᵀ w), twice ("twice is enough", Parlett)
         for _ in 0..2 {
             let mut c = coef.as_mut().subrows_mut(0, j + 1);
