@@ -175,27 +175,53 @@ fn cholesky_shift(a: &DMatrix<f64>, rho: f64) -> f64 {
     c / (1.0 - u) * (1.0 + 16.0 * u)
 }
 
-/// Cholesky of a symmetric matrix (lower, in place on a copy); `Err(k)` at the first pivot
-/// that is not > 0. Written out so that the computation the bound refers to is the one run.
-fn cholesky_runs(a: &DMatrix<f64>) -> Result<(), usize> {
+/// Columns per panel of [`cholesky_runs`].
+const PANEL: usize = 64;
+
+/// Cholesky of a symmetric matrix (its lower triangle, in place); `Err(k)` at the first pivot
+/// that is not > 0 (or not finite). Partitioned by panels of [`PANEL`] columns, left-looking:
+/// the panel's columns first receive −L_{·,<j0} L_{panel,<j0}ᵀ by faer's conventional matrix
+/// product (parallel), then the panel is factored column by column (right-looking inside it).
+/// Every entry is still l_ij = (a_ij − Σ_{k<j} l_ik l_jk)/l_jj and l_jj = (a_jj − Σ_k l_jk²)^½,
+/// only with the sum evaluated in another order (partial sums of blocks, FMA in the product),
+/// and Higham's Lemma 8.4, on which Theorem 10.3 rests, holds for any order of evaluation:
+/// the bound of the module docs is that of this computation. (faer's own factorisation
+/// multiplies by a computed reciprocal of l_jj, one rounding more than the bound assumes.)
+fn cholesky_runs(a: &mut faer::Mat<f64>) -> Result<(), usize> {
+    use faer::prelude::IntoConst;
+    use faer::{Accum, Par};
     let n = a.nrows();
-    let mut l = DMatrix::<f64>::zeros(n, n);
-    for j in 0..n {
-        let mut d = a[(j, j)];
-        for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
+    let par = if n >= 4 * PANEL {
+        Par::rayon(0)
+    } else {
+        Par::Seq
+    };
+    for j0 in (0..n).step_by(PANEL) {
+        let width = PANEL.min(n - j0);
+        if j0 > 0 {
+            let (done, rest) = a.as_mut().split_at_col_mut(j0);
+            let done = done.into_const();
+            let lhs = done.submatrix(j0, 0, n - j0, j0);
+            let rhs = done.submatrix(j0, 0, width, j0).transpose();
+            let dst = rest.submatrix_mut(j0, 0, n - j0, width);
+            faer::linalg::matmul::matmul(dst, Accum::Add, lhs, rhs, -1.0, par);
         }
-        if !(d > 0.0) || !d.is_finite() {
-            return Err(j);
-        }
-        let djj = d.sqrt();
-        l[(j, j)] = djj;
-        for i in j + 1..n {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= l[(i, k)] * l[(j, k)];
+        for j in j0..j0 + width {
+            let d = a[(j, j)];
+            if !(d > 0.0) || !d.is_finite() {
+                return Err(j);
             }
-            l[(i, j)] = s / djj;
+            let djj = d.sqrt();
+            a[(j, j)] = djj;
+            for i in j + 1..n {
+                a[(i, j)] /= djj;
+            }
+            for k in j + 1..j0 + width {
+                let lkj = a[(k, j)];
+                for i in k..n {
+                    a[(i, k)] -= a[(i, j)] * lkj;
+                }
+            }
         }
     }
     Ok(())
@@ -215,11 +241,17 @@ pub fn is_positive_definite(a: &DMatrix<f64>, rho: f64, target: f64) -> PdCheck 
     }
     let attempt = |margin: f64| {
         let c = cholesky_shift(a, rho + margin);
-        let mut shifted = a.clone();
-        for i in 0..n {
-            shifted[(i, i)] -= c;
-        }
-        (c, cholesky_runs(&shifted))
+        // fl(A − cI), lower triangle (the upper one is never read)
+        let mut shifted = faer::Mat::from_fn(n, n, |i, j| {
+            if i == j {
+                a[(i, i)] - c
+            } else if i > j {
+                a[(i, j)]
+            } else {
+                0.0
+            }
+        });
+        (c, cholesky_runs(&mut shifted))
     };
     if target > 0.0 && target.is_finite() {
         if let (c, Ok(())) = attempt(target) {
@@ -240,13 +272,40 @@ pub fn is_positive_definite(a: &DMatrix<f64>, rho: f64, target: f64) -> PdCheck 
     }
 }
 
-/// The smallest eigenvalue (floating point, for the report only; never part of a proof).
+/// From this dimension on, [`lambda_min`] is a Lanczos estimate instead of all eigenvalues.
+pub const LAMBDA_MIN_BY_LANCZOS_FROM: usize = 1024;
+
+/// Up to this dimension an unsettled Lanczos estimate falls back to faer's eigenvalues
+/// (4n³/3 flops of tridiagonal reduction: 6 s at n = 2600, release, 2 cores).
+const LAMBDA_MIN_EIGENVALUES_UP_TO: usize = 4096;
+
+/// The smallest eigenvalue (floating point, for the report and the margin to aim at; never part
+/// of a proof). Below [`LAMBDA_MIN_BY_LANCZOS_FROM`] from all eigenvalues (nalgebra); from
+/// there on a Lanczos estimate to a relative 10⁻⁹
+/// ([`crate::lyapunov::dense::lowest_eigenvalue_estimate`]; a block of −Φ_γ at 50 players has
+/// dimension 2600, where the eigenvalues took 14 s in nalgebra and 6 s in faer), with faer's
+/// eigenvalues when it does not settle, up to dimension 4096; NaN above that (then no margin is
+/// aimed at, and only A ≻ 0 is tested).
 pub fn lambda_min(a: &DMatrix<f64>) -> f64 {
-    a.clone()
-        .symmetric_eigenvalues()
-        .iter()
-        .cloned()
-        .fold(f64::INFINITY, f64::min)
+    let n = a.nrows();
+    if n < LAMBDA_MIN_BY_LANCZOS_FROM {
+        return a
+            .clone()
+            .symmetric_eigenvalues()
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+    }
+    let m = crate::lyapunov::dense::to_faer(a);
+    if let Some(estimate) = crate::lyapunov::dense::lowest_eigenvalue_estimate(m.as_ref()) {
+        return estimate;
+    }
+    if n <= LAMBDA_MIN_EIGENVALUES_UP_TO {
+        if let Ok(e) = m.self_adjoint_eigenvalues(faer::Side::Lower) {
+            return e.first().copied().unwrap_or(f64::NAN);
+        }
+    }
+    f64::NAN
 }
 
 #[cfg(test)]
@@ -331,6 +390,61 @@ mod tests {
         assert!(old * old < exact_sum, "old {old}² vs {exact_sum}");
         assert!(bound * bound > exact_sum, "new {bound}² vs {exact_sum}");
         assert!(sqrt_sum_factor(n) < 1.0 + 3e-8);
+    }
+
+    /// A = L Lᵀ from a known L (n = 300: five panels, the last one partial): the partitioned
+    /// factorisation returns L, and lowering a_kk by more than l_kk² makes pivot k the first
+    /// that fails (the leading k × k factor is unchanged, and the pivot is l_kk² − t < 0).
+    #[test]
+    fn the_partitioned_cholesky_returns_the_factor_and_the_first_failing_pivot() {
+        let n = 300;
+        let l = DMatrix::<f64>::from_fn(n, n, |i, j| match i.cmp(&j) {
+            std::cmp::Ordering::Less => 0.0,
+            std::cmp::Ordering::Equal => 1.0 + (i % 7) as f64 / 7.0,
+            std::cmp::Ordering::Greater => (((i * 31 + j * 17) % 13) as f64 - 6.0) / 40.0,
+        });
+        let a = &l * l.transpose();
+        let mut m = crate::lyapunov::dense::to_faer(&a);
+        assert_eq!(cholesky_runs(&mut m), Ok(()));
+        let mut err: f64 = 0.0;
+        for j in 0..n {
+            for i in j..n {
+                err = err.max((m[(i, j)] - l[(i, j)]).abs());
+            }
+        }
+        assert!(err < 1e-12, "factor off by {err:e}");
+        for k in [0, 63, 64, 200, n - 1] {
+            let mut b = crate::lyapunov::dense::to_faer(&a);
+            b[(k, k)] -= l[(k, k)].powi(2) * 1.01;
+            assert_eq!(cholesky_runs(&mut b), Err(k));
+        }
+    }
+
+    /// From dimension 1024 λ_min is a Lanczos estimate: within 10⁻⁸ relative of the
+    /// eigenvalue for a positive definite matrix whose bottom is clustered, and for an
+    /// indefinite one.
+    #[test]
+    fn the_lanczos_lambda_min_agrees_with_the_eigenvalues() {
+        let n = LAMBDA_MIN_BY_LANCZOS_FROM + 50;
+        let x = DMatrix::<f64>::from_fn(n, n, |i, j| {
+            (((i * 7919 + j * 104_729) % 1000) as f64) / 1000.0 - 0.5
+        });
+        let mut a = &x * x.transpose() / n as f64;
+        for i in 0..n {
+            a[(i, i)] += 1e-3 * i as f64;
+        }
+        for shift in [0.0, 0.5] {
+            let mut b = a.clone();
+            for i in 0..n {
+                b[(i, i)] -= shift;
+            }
+            let exact = b.clone().symmetric_eigenvalues().min();
+            let estimate = lambda_min(&b);
+            assert!(
+                (estimate - exact).abs() <= 1e-8 * exact.abs(),
+                "shift {shift}: {estimate} against {exact}"
+            );
+        }
     }
 
     #[test]

@@ -279,12 +279,13 @@ pub(crate) fn cholesky_backward_error(n: usize, scale: f64) -> f64 {
     2.0 * ((n + 2) as f64).powi(2) * f64::EPSILON * scale
 }
 
-/// An estimate of λ_min(M) for the proof of [`eigenvalue_bounds`]. For M ≻ 0 (its Cholesky
+/// An estimate of λ_min(M) for the proof of [`eigenvalue_bounds`], settled to within
+/// `settle(λ)` in its last step. For M ≻ 0 (its Cholesky
 /// factor L exists) Lanczos on M⁻¹ = L⁻ᵀL⁻¹ (two triangular solves a step), whose top is
 /// 1/λ_min(M) and well separated where M's bottom is clustered relative to ‖M‖ (as for the P_j
 /// of Lemma 1, condition numbers up to 2.5·10⁴ at 200 players, where Lanczos on M took three
 /// times as long); otherwise Lanczos on M.
-fn lowest_ritz_value(m: MatRef<'_, f64>, settle: f64) -> Option<f64> {
+fn lowest_ritz_value(m: MatRef<'_, f64>, settle: impl Fn(f64) -> f64) -> Option<f64> {
     use faer::linalg::triangular_solve::{
         solve_lower_triangular_in_place, solve_upper_triangular_in_place,
     };
@@ -296,13 +297,51 @@ fn lowest_ritz_value(m: MatRef<'_, f64>, settle: f64) -> Option<f64> {
             solve_lower_triangular_in_place(l.as_ref(), w.as_mut(), Par::Seq);
             solve_upper_triangular_in_place(l.transpose(), w.as_mut(), Par::Seq);
         };
-        if let Some((_, nu)) = lanczos_extremes(n, inverse, Ends::Upper, |nu| settle * nu * nu) {
+        if let Some((_, nu)) =
+            lanczos_extremes(n, inverse, Ends::Upper, |nu| settle(1.0 / nu) * nu * nu)
+        {
             if nu > 0.0 && nu.is_finite() {
                 return Some(1.0 / nu);
             }
         }
     }
-    lanczos_extremes(n, product(m), Ends::Lower, |_| settle).map(|t| t.0)
+    lanczos_extremes(n, product(m), Ends::Lower, settle).map(|t| t.0)
+}
+
+/// λ_min of a symmetric M (its lower triangle) for a report, not a proof: the Lanczos
+/// estimate of [`lowest_ritz_value`] settled to a relative 10⁻⁹ (a Ritz value, so never below
+/// λ_min by more than rounding), or `None` when it did not settle in [`LANCZOS_STEPS_MAX`] steps.
+/// O(n²) a step where the eigenvalues cost 4n³/3 flops of tridiagonal reduction.
+pub fn lowest_eigenvalue_estimate(m: MatRef<'_, f64>) -> Option<f64> {
+    if m.nrows() == 0 {
+        return None;
+    }
+    lowest_ritz_value(m, |lambda| 1e-9 * lambda.abs())
+}
+
+/// The largest eigenvalue of the pencil (Δ, A) for symmetric Δ and A ≻ 0 (lower triangles),
+/// max_x xᵀΔx / xᵀAx, as an estimate (not a proof): Lanczos on L⁻¹ Δ L⁻ᵀ with A = L Lᵀ,
+/// two triangular solves and one product a step, without forming the n × n matrix (two
+/// triangular solves with n right-hand sides and all its eigenvalues, 5n³ flops). The top Ritz
+/// value, settled to a relative 10⁻⁹ (never above the eigenvalue by more than rounding);
+/// `None` when A has no Cholesky factor or Lanczos did not settle.
+pub fn pencil_top_eigenvalue(a: MatRef<'_, f64>, delta: MatRef<'_, f64>) -> Option<f64> {
+    use faer::linalg::triangular_solve::{
+        solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+    };
+    let n = a.nrows();
+    if n == 0 {
+        return None;
+    }
+    let l = cholesky_factor(a, 0.0, 1.0)?;
+    let mut t = Mat::<f64>::zeros(n, 1);
+    let apply = |q: MatRef<'_, f64>, mut w: faer::MatMut<'_, f64>| {
+        t.copy_from(q);
+        solve_upper_triangular_in_place(l.transpose(), t.as_mut(), Par::Seq);
+        faer::linalg::matmul::matmul(w.as_mut(), Accum::Replace, delta, t.as_ref(), 1.0, Par::Seq);
+        solve_lower_triangular_in_place(l.as_ref(), w.as_mut(), Par::Seq);
+    };
+    lanczos_extremes(n, apply, Ends::Upper, |theta| 1e-9 * theta.abs()).map(|e| e.1)
 }
 
 /// w = M q.
@@ -338,7 +377,7 @@ fn proved_bounds(m: MatRef<'_, f64>, ends: Ends) -> Option<(f64, f64)> {
     }
     let within = |theta: f64| (theta.abs() <= frobenius).then_some(theta);
     let lo = if ends.lower() {
-        let theta = within(lowest_ritz_value(m, 0.1 * d)?)?;
+        let theta = within(lowest_ritz_value(m, |_| 0.1 * d)?)?;
         cholesky_factor(m, theta - d, 1.0)?;
         theta - 2.0 * d
     } else {
@@ -586,6 +625,32 @@ mod tests {
             ("spread", spd(n as f64)),
             ("clustered", spd(10.0 * n as f64)),
         ]
+    }
+
+    /// [`pencil_top_eigenvalue`] against the dense route (λ_max of L⁻¹ΔL⁻ᵀ from all its
+    /// eigenvalues), for A the spread SPD matrix of [`test_matrices`] and Δ each of them:
+    /// an indefinite Δ, a semidefinite one, and a negative definite one (λ_max < 0).
+    #[test]
+    fn the_pencil_estimate_agrees_with_the_dense_eigenvalues() {
+        let n = 150;
+        let mats = test_matrices(n);
+        let a = &mats[2].1;
+        let chol = a.clone().cholesky().unwrap();
+        for (name, delta) in mats
+            .iter()
+            .map(|(k, m)| (*k, m.clone()))
+            .chain([("negative", -a.clone())])
+        {
+            let half = chol.l().solve_lower_triangular(&delta).unwrap();
+            let m = chol.l().solve_lower_triangular(&half.transpose()).unwrap();
+            let exact = ((&m + m.transpose()) * 0.5).symmetric_eigenvalues().max();
+            let estimate = pencil_top_eigenvalue(to_faer(a).as_ref(), to_faer(&delta).as_ref())
+                .unwrap_or_else(|| panic!("{name}: did not settle"));
+            assert!(
+                (estimate - exact).abs() <= 1e-7 * exact.abs(),
+                "{name}: {estimate} against {exact}"
+            );
+        }
     }
 
     /// [`eigenvalue_bounds`] encloses the extreme eigenvalues (nalgebra's, accurate to

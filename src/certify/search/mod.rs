@@ -146,18 +146,18 @@ fn interior_points(lo: f64, hi: f64, k: usize, geometric: bool) -> Vec<f64> {
         .collect()
 }
 
-/// Floating-point estimate of the largest t with A − tΔ ≻ 0, given A ≻ 0 (∞ when Δ ⪯ 0).
-/// Only a guess for where to re-check; never part of a proof.
+/// Floating-point estimate of the largest t with A − tΔ ≻ 0, given A ≻ 0 (∞ when Δ ⪯ 0):
+/// 1/λ_max of the pencil (Δ, A). Only a guess for where to re-check; never part of a proof.
+/// From [`crate::certify::verify::LAMBDA_MIN_BY_LANCZOS_FROM`] on by Lanczos
+/// ([`crate::lyapunov::dense::pencil_top_eigenvalue`]: at 50 players, dimension 2600, the
+/// dense route's two triangular solves and eigenvalues cost tens of seconds a block).
 fn gevp_step(a: &DMatrix<f64>, delta: &DMatrix<f64>) -> Option<f64> {
-    let chol = a.clone().cholesky()?;
-    // M = L⁻¹ Δ L⁻ᵀ
-    let linv_delta = chol.l().solve_lower_triangular(delta)?;
-    let m = chol
-        .l()
-        .solve_lower_triangular(&linv_delta.transpose())?
-        .transpose();
-    let m = (&m + m.transpose()) * 0.5;
-    let lmax = m.symmetric_eigenvalues().max();
+    let lmax = if a.nrows() >= crate::certify::verify::LAMBDA_MIN_BY_LANCZOS_FROM {
+        use crate::lyapunov::dense::{pencil_top_eigenvalue, to_faer};
+        pencil_top_eigenvalue(to_faer(a).as_ref(), to_faer(delta).as_ref())?
+    } else {
+        dense_pencil_top_eigenvalue(a, delta)?
+    };
     if !lmax.is_finite() {
         return None;
     }
@@ -166,6 +166,19 @@ fn gevp_step(a: &DMatrix<f64>, delta: &DMatrix<f64>) -> Option<f64> {
     } else {
         f64::INFINITY
     })
+}
+
+/// λ_max(L⁻¹ Δ L⁻ᵀ), A = L Lᵀ, from all its eigenvalues (nalgebra).
+fn dense_pencil_top_eigenvalue(a: &DMatrix<f64>, delta: &DMatrix<f64>) -> Option<f64> {
+    let chol = a.clone().cholesky()?;
+    // M = L⁻¹ Δ L⁻ᵀ
+    let linv_delta = chol.l().solve_lower_triangular(delta)?;
+    let m = chol
+        .l()
+        .solve_lower_triangular(&linv_delta.transpose())?
+        .transpose();
+    let m = (&m + m.transpose()) * 0.5;
+    Some(m.symmetric_eigenvalues().max())
 }
 
 /// The smallest step t over the blocks with a slope D_b, for which every G_b − t D_b ≻ 0 (a
