@@ -242,7 +242,9 @@ fn lanczos_extremes(
 /// The Cholesky factor L (lower) of sign·(M − c I) (M's lower triangle), when the factorisation
 /// runs to completion, which proves sign·(M − c I) ⪰ −δ I with δ = [`cholesky_backward_error`]
 /// (Higham, *Accuracy and Stability of Numerical Algorithms*, Thm 10.3, with
-/// ‖ |R̂ᵀ| |R̂| ‖₂ ≤ n ‖R̂ᵀR̂‖₂). Sequential: the blocks are already solved in parallel.
+/// ‖ |R̂ᵀ| |R̂| ‖₂ ≤ n ‖R̂ᵀR̂‖₂; faer divides through a computed reciprocal, one rounding more
+/// per entry, γ_{n+2} for γ_{n+1}, inside δ: proofs/lemma1.md O4). Sequential: the blocks are
+/// already solved in parallel.
 fn cholesky_factor(m: MatRef<'_, f64>, c: f64, sign: f64) -> Option<Mat<f64>> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::cholesky::llt::factor;
