@@ -12,6 +12,7 @@ use crate::certify::{
     search, time_to_epsilon, CertProblem, CertifyError, CertifyMode, Evidence, RateResult,
 };
 use crate::config::{Problem, TriggerKind};
+use crate::report::fmt_num;
 use crate::sim::SimOptions;
 use crate::Error;
 use nalgebra::{DMatrix, DVector};
@@ -99,7 +100,12 @@ fn grid_cell(
     search::run_rounds(&mut [&mut rs], Some(1))?;
     let mut ss = (sigma && options.sigma_scale)
         .then(|| search::SigmaSearch::new(at, rs.zero_point.as_deref()));
-    run_searches(&mut rs, ss.as_mut(), None)?;
+    run_searches(
+        &mut rs,
+        ss.as_mut(),
+        None,
+        &indicatif::ProgressBar::hidden(),
+    )?;
     let rate = rate_result(rs).rate;
     Ok(GridCell {
         alpha,
@@ -110,6 +116,59 @@ fn grid_cell(
     })
 }
 
+/// A spinner with the elapsed time on stderr when it is a terminal (hidden in a pipe, a file or
+/// a test): at network scale `certify` is minutes of SDP solves (19 min at 50 players, block
+/// structure, continuous mode), and the searches say where they are after every round.
+fn progress_spinner() -> indicatif::ProgressBar {
+    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        return indicatif::ProgressBar::hidden();
+    }
+    // cleared however certify ends (an error's one line must stand alone)
+    let pb = indicatif::ProgressBar::new_spinner().with_finish(indicatif::ProgressFinish::AndClear);
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{spinner} [{elapsed}] {msg}") {
+        pb.set_style(style);
+    }
+    pb.enable_steady_tick(std::time::Duration::from_millis(250));
+    pb
+}
+
+/// One line on where the searches stand: SDP solves so far, the verified rate and the bracket
+/// the rate search is closing, the σ scale and check period verified so far.
+fn search_status(
+    rs: &search::RateSearch<'_>,
+    sigma: Option<&search::SigmaSearch<'_>>,
+    period: Option<&search::PeriodSearch<'_>>,
+) -> String {
+    let solves = rs.solves + sigma.map_or(0, |s| s.solves) + period.map_or(0, |p| p.solves);
+    let mut line = format!(
+        "certify: {solves} SDP solve{} (two at a time); rate ",
+        if solves == 1 { "" } else { "s" }
+    );
+    line += &if rs.best.is_some() {
+        format!("{} verified, not above {}", fmt_num(rs.lo), fmt_num(rs.hi))
+    } else if rs.solves == 0 {
+        "γ = 0 first".to_string()
+    } else {
+        format!(
+            "none verified yet (upper bound {})",
+            fmt_num(rs.upper_bound)
+        )
+    };
+    if let Some(s) = sigma {
+        line += &match s.result() {
+            Some(v) => format!("; σ scale {} verified", fmt_num(v)),
+            None => "; σ scale searching".to_string(),
+        };
+    }
+    if let Some(p) = period {
+        line += &match p.result() {
+            Some(v) => format!("; check period {} verified", fmt_num(v)),
+            None => "; check period searching".to_string(),
+        };
+    }
+    line
+}
+
 /// The rate search with the σ-scale and check-period searches beside it (those given), until
 /// every one is finished: each round shares its solves ([`search::run_rounds`]), and after each
 /// round the σ and h searches re-check the rate search's new certificates at γ = 0 (no solve).
@@ -117,8 +176,10 @@ fn run_searches(
     rs: &mut search::RateSearch<'_>,
     mut sigma: Option<&mut search::SigmaSearch<'_>>,
     mut period: Option<&mut search::PeriodSearch<'_>>,
+    bar: &indicatif::ProgressBar,
 ) -> Result<(), CertifyError> {
     loop {
+        bar.set_message(search_status(rs, sigma.as_deref(), period.as_deref()));
         let more = {
             let mut list: Vec<&mut dyn search::Search> = vec![&mut *rs];
             if let Some(ss) = sigma.as_deref_mut() {
@@ -354,6 +415,8 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
     // the rate search's first round: γ = 0 at the configured σ_i and h, the verdict the σ and
     // h searches start from
     let mut rs = search::RateSearch::new(&cp, options.bisection_steps);
+    let bar = progress_spinner();
+    bar.set_message(search_status(&rs, None, None));
     search::run_rounds(&mut [&mut rs], Some(1))?;
     let sigma_at = |s: f64| {
         cert_problem(
@@ -378,7 +441,7 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
     let searching_h = mode.is_sampled() && options.period_search;
     let mut period_search = searching_h
         .then(|| search::PeriodSearch::new(&period_at, h, rs.zero_point.as_deref(), h_upper));
-    run_searches(&mut rs, sigma_search.as_mut(), period_search.as_mut())?;
+    run_searches(&mut rs, sigma_search.as_mut(), period_search.as_mut(), &bar)?;
     let configured = rs.zero_point.is_some();
     let rate_result = rate_result(rs);
     let delta_sum0 = alg.delta0 * n as f64;
@@ -415,6 +478,11 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
                         sigma_scale: sigma_scale_max,
                     }
                 } else {
+                    bar.set_message(format!(
+                        "certify: grid cell α = {}, β = {}",
+                        fmt_num(alpha),
+                        fmt_num(beta)
+                    ));
                     // the cell's problem exactly as `certify` builds it at that α, β
                     let cell_segments = segments_at(upper_at(alpha, beta));
                     let at = |s: f64| {
@@ -438,7 +506,9 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
     } else {
         None
     };
+    bar.set_message("certify: comparison (linearisation, simulations)");
     let comparison = compare(problem, &cp, &m, &b, options.simulations);
+    bar.finish_and_clear();
     let sampled = if mode.is_sampled() {
         let x_star = comparison
             .x_star
@@ -455,12 +525,12 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
                 } else if h_upper == Some(0.0) {
                     format!(
                         "a periodic loop with slope 0 or 1 is unstable already at h = {}",
-                        crate::report::fmt_num(h / 1024.0)
+                        fmt_num(h / 1024.0)
                     )
                 } else {
                     format!(
                         "no check period down to {} verified",
-                        crate::report::fmt_num(h * search::PERIOD_SEARCH_MIN)
+                        fmt_num(h * search::PERIOD_SEARCH_MIN)
                     )
                 },
             );
@@ -473,7 +543,7 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
                 "h_search_upper_bound",
                 format!(
                     "the slope-0 and slope-1 periodic loops are stable up to h = {} (floating point)",
-                    crate::report::fmt_num(h * 4096.0)
+                    fmt_num(h * 4096.0)
                 ),
             );
         }
@@ -633,5 +703,45 @@ fn compare(
         simulator_configured_law: sim_law,
         theorem1_admissible,
         notes,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The progress line says where the rate search stands: γ = 0 before any solve, and after
+    /// the first round (with a solver) the verified rate and the bracket it closes.
+    #[test]
+    fn the_progress_line_follows_the_rate_search() {
+        let problem = Problem::from_path(std::path::Path::new("examples/spectrum_access.toml"))
+            .expect("example");
+        let (m, _) = lq_data(&problem).expect("LQ");
+        let alg = &problem.algorithm;
+        let cp = cert_problem(
+            &problem,
+            &m,
+            alg.alpha,
+            alg.beta,
+            CertifyMode::Continuous,
+            1.0,
+            WStructure::Star,
+            DEFAULT_CHECK_PERIOD,
+            1,
+        );
+        let mut rs = search::RateSearch::new(&cp, 4);
+        let line = search_status(&rs, None, None);
+        assert!(line.contains("0 SDP solves") && line.contains("γ = 0 first"), "{line}");
+        if cfg!(feature = "sdp") {
+            search::run_rounds(&mut [&mut rs], Some(1)).expect("solve");
+            let line = search_status(&rs, None, None);
+            assert!(rs.best.is_some(), "the example is certified in continuous mode");
+            let expected = format!(
+                "certify: 2 SDP solves (two at a time); rate {} verified, not above {}",
+                fmt_num(rs.lo),
+                fmt_num(rs.hi)
+            );
+            assert_eq!(line, expected);
+        }
     }
 }

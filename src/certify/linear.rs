@@ -142,6 +142,20 @@ pub fn simulate_continuous(
     step: f64,
 ) -> Vec<(f64, f64)> {
     let n = sys.n;
+    // in-neighbours (k, a_ik) of each i, in increasing k: the sum below runs over them in the
+    // order of a loop over every k with a_ik ≠ 0, so the result is the same to the bit, at
+    // N² d operations per evaluation instead of N³ tests (the RK4 runs 2·10⁵ steps: 11 of the
+    // 17 s of `certify` at 20 players went here)
+    let in_neighbours: Vec<Vec<(usize, f64)>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .filter_map(|k| {
+                    let a = sys.adjacency[(i, k)];
+                    (a != 0.0).then_some((k, a))
+                })
+                .collect()
+        })
+        .collect();
     // state: x (n) then y row-major by estimating player i: y[n + i n + j] = y_ij
     let rhs = |s: &[f64], out: &mut [f64]| {
         for i in 0..n {
@@ -155,11 +169,8 @@ pub fn simulate_continuous(
             for j in 0..n {
                 let yij = s[n + i * n + j];
                 let mut acc = 0.0;
-                for k in 0..n {
-                    let a = sys.adjacency[(i, k)];
-                    if a != 0.0 {
-                        acc += a * (yij - s[n + k * n + j]);
-                    }
+                for &(k, a) in &in_neighbours[i] {
+                    acc += a * (yij - s[n + k * n + j]);
                 }
                 acc += sys.adjacency[(i, j)] * (yij - s[j]);
                 out[n + i * n + j] = -sys.beta * acc;
