@@ -731,11 +731,17 @@ mod tests {
         );
         let mut rs = search::RateSearch::new(&cp, 4);
         let line = search_status(&rs, None, None);
-        assert!(line.contains("0 SDP solves") && line.contains("γ = 0 first"), "{line}");
+        assert!(
+            line.contains("0 SDP solves") && line.contains("γ = 0 first"),
+            "{line}"
+        );
         if cfg!(feature = "sdp") {
             search::run_rounds(&mut [&mut rs], Some(1)).expect("solve");
             let line = search_status(&rs, None, None);
-            assert!(rs.best.is_some(), "the example is certified in continuous mode");
+            assert!(
+                rs.best.is_some(),
+                "the example is certified in continuous mode"
+            );
             let expected = format!(
                 "certify: 2 SDP solves (two at a time); rate {} verified, not above {}",
                 fmt_num(rs.lo),
