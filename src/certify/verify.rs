@@ -282,7 +282,7 @@ const LAMBDA_MIN_EIGENVALUES_UP_TO: usize = 4096;
 /// The smallest eigenvalue (floating point, for the report and the margin to aim at; never part
 /// of a proof). Below [`LAMBDA_MIN_BY_LANCZOS_FROM`] from all eigenvalues (nalgebra); from
 /// there on a Lanczos estimate to a relative 10⁻⁹
-/// ([`crate::lyapunov::dense::lowest_eigenvalue_estimate`]; a block of −Φ_γ at 50 players has
+/// (`lyapunov::dense::lowest_eigenvalue_estimate`; a block of −Φ_γ at 50 players has
 /// dimension 2600, where the eigenvalues took 14 s in nalgebra and 6 s in faer), with faer's
 /// eigenvalues when it does not settle, up to dimension 4096; NaN above that (then no margin is
 /// aimed at, and only A ≻ 0 is tested).
