@@ -33,6 +33,7 @@
 use super::lmi::{EventData, FreeEntries, WStructure};
 use nalgebra::DMatrix;
 
+pub mod block;
 mod blocks;
 mod periodic;
 
