@@ -234,10 +234,10 @@ fn twenty_players_are_certified_by_the_block_certificate() {
     assert_eq!(r.exit_code(), 0);
 }
 
-/// The block certificate covers the continuous mode only: asked for another mode, `certify`
-/// says so in one line and exits 2; `auto` there is the star LMI.
+/// The block certificate covers the continuous and periodic modes: asked for event mode,
+/// `certify` says so in one line and exits 2; `auto` there is the star LMI.
 #[test]
-fn block_structure_outside_the_continuous_mode_is_refused() {
+fn block_structure_in_event_mode_is_refused() {
     let out = Command::new(env!("CARGO_BIN_EXE_nse-check"))
         .args([
             "certify",
@@ -245,7 +245,7 @@ fn block_structure_outside_the_continuous_mode_is_refused() {
             "--structure",
             "block",
             "--mode",
-            "periodic",
+            "event",
         ])
         .output()
         .unwrap();

@@ -14,6 +14,10 @@ use std::path::Path;
 /// A small LQ game with an interior NE x* = (3, 5, 7) in [0, 10]³ on the ring 1 → 2 → 3 → 1
 /// with the chord 1 → 3; `check_period` and `trigger` for the simulator.
 fn small_game(check_period: f64, trigger: &str) -> Problem {
+    small_game_with(check_period, trigger, 2.0)
+}
+
+fn small_game_with(check_period: f64, trigger: &str, beta: f64) -> Problem {
     let m = [[2.0, 0.5, 0.3], [0.4, 1.8, -0.2], [0.3, 0.2, 1.6]];
     let x_star = [3.0, 5.0, 7.0];
     let b: Vec<String> = (0..3)
@@ -30,7 +34,7 @@ fn small_game(check_period: f64, trigger: &str) -> Problem {
     let text = format!(
         "[game]\nlower = 0.0\nupper = 10.0\n[game.cost]\nmodel = \"linear_quadratic\"\nmatrix = [{}]\noffset = [{}]\n\
          [graph]\nedges = [[1, 2], [2, 3], [3, 1], [1, 3]]\n\
-         [algorithm]\nalpha = 0.2\nbeta = 2.0\nsigma = 0.01\neta = 10.0\nkappa = 1.075\nc = 1.0\na = 0.05\n\
+         [algorithm]\nalpha = 0.2\nbeta = {beta:?}\nsigma = 0.01\neta = 10.0\nkappa = 1.075\nc = 1.0\na = 0.05\n\
          [algorithm.periodic]\nperiod = {check_period}\n\
          [simulation]\nx0 = [10.0, 0.0, 1.0]\nhorizon = {horizon:?}\nstep = {step:?}\ncheck_period = {check_period:?}\nruns = 1\nseed = 1\ntrigger = \"{trigger}\"\n",
         rows.join(", "),
@@ -257,16 +261,73 @@ fn simulation_at_h_max_stays_under_the_certified_envelope() {
         (half, best.evidence.unwrap(), best.rate.unwrap()),
     ];
     for (h, ev, rate) in cases {
-        simulate_under_envelope(h, &ev, rate);
+        simulate_under_envelope(h, &ev, rate, 1.0, 2.0);
     }
 }
 
-fn simulate_under_envelope(h_max: f64, ev: &nse_check::certify::Evidence, rate: f64) {
+/// The block certificate of the periodic law (proofs/certify.md §10, `--structure block`) on
+/// the small game at β = 10: verified at h = 0.004 and at its own h_max, with rates below the
+/// periodic loops' bound, and the simulator (periodic law) stays under its envelope
+/// ‖z(t)‖ ≤ √(c λ_max(W(0))/λ_min(W)) ‖z(0)‖ e^{−γt} (c the gain between z and the block
+/// certificate's state ζ) at every check.
+#[test]
+fn block_certificate_of_the_periodic_law_holds_along_simulations() {
+    let beta = 10.0;
+    let h = 0.004;
+    let r = certify(
+        &small_game_with(h, "continuous", beta),
+        &CertifyOptions {
+            mode: CertifyMode::Periodic,
+            structure: WStructure::Block,
+            bisection_steps: 4,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(r.structure, WStructure::Block);
+    assert!(r.verified, "{:?}", r.rate_result.evidence);
+    let rate = r.rate.unwrap();
+    assert!(rate <= r.rate_result.rate_upper_bound * (1.0 + 1e-9));
+    let s = r.sampled.as_ref().unwrap();
+    let (h_max, h_lin) = (s.h_max.unwrap(), s.h_linearised.unwrap());
+    assert!(
+        h <= h_max && h_max <= h_lin,
+        "h_max {h_max}, h_linearised {h_lin}"
+    );
+    let p = small_game_with(h, "continuous", beta);
+    let (m, _) = p.game.cost.affine().unwrap();
+    let sys = LqSystem::new(m, &p.network, 0.2, beta);
+    let cp = CertProblem::sampled_block(sys, h, 1, 10.0, k_delta(3));
+    let ev = r.rate_result.evidence.clone().unwrap();
+    simulate_under_envelope(h, &ev, rate, cp.envelope_gain(), beta);
+    let cp_max = CertProblem::sampled_block(
+        system(&small_game_with(h_max, "continuous", beta)),
+        h_max,
+        2,
+        10.0,
+        k_delta(3),
+    );
+    simulate_under_envelope(
+        h_max,
+        &s.h_max_evidence.clone().unwrap(),
+        s.h_max_rate.unwrap(),
+        cp_max.envelope_gain(),
+        beta,
+    );
+}
+
+fn simulate_under_envelope(
+    h_max: f64,
+    ev: &nse_check::certify::Evidence,
+    rate: f64,
+    gain: f64,
+    beta: f64,
+) {
     use nse_check::sim::{self, OwnEstimate};
     assert!(ev.verified && ev.check_period == Some(h_max));
-    let envelope = (ev.lambda_max_w_bound / ev.w_margin_proved).sqrt();
+    let envelope = (gain * ev.lambda_max_w_bound / ev.w_margin_proved).sqrt();
     for trigger in ["continuous", "periodic"] {
-        let p = small_game(h_max, trigger);
+        let p = small_game_with(h_max, trigger, beta);
         let x_star = DVector::from_vec(vec![3.0, 5.0, 7.0]);
         let theorems = nse_check::audit::theorems(&p).unwrap();
         let kind = p.simulation.as_ref().unwrap().trigger;

@@ -295,7 +295,8 @@ pub struct CertifyReport {
     pub sigma: Vec<f64>,
     pub eta: f64,
     pub structure: WStructure,
-    /// dim of the Lyapunov function's argument (z = N + N², or ξ = (z, e)), the largest LMI
+    /// dim of the Lyapunov function's argument (z = N + N², ξ = (z, e), or for the periodic block
+    /// certificate ζ = (ε_x, e_x, u), 2N + N²), the largest LMI
     /// block, the number of SDP variables.
     pub state_dim: usize,
     pub lmi_dim: usize,
@@ -373,7 +374,7 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
     let mode = options.mode;
     let structure = options
         .structure
-        .resolve(problem.network.players(), mode == CertifyMode::Continuous);
+        .resolve(problem.network.players(), mode != CertifyMode::Event);
     if options.clock_segments == Some(0) {
         return Err(Error::Argument(
             "--clock-segments must be at least 1".into(),
@@ -400,11 +401,11 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
     let cp = cert_problem(
         problem, &m, alg.alpha, alg.beta, mode, 1.0, structure, h, segments,
     );
-    if structure == WStructure::Block && mode != CertifyMode::Continuous {
-        return Err(Error::Unsupported(format!(
-            "--structure block covers --mode continuous only so far (not {}); use star",
-            mode.name()
-        )));
+    if structure == WStructure::Block && mode == CertifyMode::Event {
+        return Err(Error::Unsupported(
+            "--structure block covers --mode continuous and periodic so far (not event); use star"
+                .into(),
+        ));
     }
     if structure == WStructure::Full && n > 5 {
         return Err(Error::Unsupported(format!(

@@ -399,7 +399,7 @@ mod tests {
     fn vars(cp: &CertProblem) -> &Variables {
         match &cp.lmi {
             LmiKind::Continuous { vars, .. } => vars,
-            LmiKind::Sampled(_) => unreachable!(),
+            LmiKind::Sampled(_) | LmiKind::SampledBlock(_) => unreachable!(),
         }
     }
 

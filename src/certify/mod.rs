@@ -300,7 +300,8 @@ pub fn decay_constant(cp: &CertProblem, ev: &Evidence, rate: f64, delta_sum0: f6
         return None;
     }
     let zeta = cp.zeta_at(ev.tau_k_max, rate)?;
-    let c = ((ev.lambda_max_w_bound + zeta * delta_sum0) / ev.w_margin_proved).sqrt();
+    let c = (cp.envelope_gain() * (ev.lambda_max_w_bound + zeta * delta_sum0) / ev.w_margin_proved)
+        .sqrt();
     c.is_finite().then_some(c)
 }
 
@@ -318,7 +319,7 @@ pub fn time_to_epsilon(
         return None;
     }
     let zeta = cp.zeta_at(ev.tau_k_max, rate)?;
-    let v0 = ev.lambda_max_w_bound + zeta * delta_sum0;
+    let v0 = cp.envelope_gain() * (ev.lambda_max_w_bound + zeta * delta_sum0);
     // ln(1/ε) as −ln ε: 1/ε overflows for ε below 1/f64::MAX (ε = 1e-320 is valid input)
     let t = (-eps.ln() + 0.5 * (v0 / ev.w_margin_proved).ln()) / rate;
     Some(t.max(0.0))
@@ -365,6 +366,9 @@ pub fn cert_problem(
     match mode {
         CertifyMode::Continuous => {
             CertProblem::new(sys, structure, None, alg.eta, k_delta(problem))
+        }
+        CertifyMode::Periodic if structure == WStructure::Block => {
+            CertProblem::sampled_block(sys, h, segments, alg.eta, k_delta(problem))
         }
         CertifyMode::Periodic => CertProblem::sampled_with_segments(
             sys,

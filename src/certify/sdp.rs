@@ -147,6 +147,9 @@ fn single_threaded_blas() {
 
 /// Solves the feasibility SDP at rate γ. `Err` only when the problem could not be set up.
 pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutcome, CertifyError> {
+    if let super::LmiKind::SampledBlock(b) = &cp.lmi {
+        return super::sampled::block::solve(&cp.sys, b, gamma, depth);
+    }
     if cp.structure() == WStructure::Block {
         return super::block::solve(cp, gamma, depth);
     }

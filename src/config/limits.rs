@@ -223,7 +223,7 @@ impl CertifyWork {
         let k = self.clock_segments.max(1) as f64;
         let structure = match self.structure {
             CertifyStructure::Auto { block_from }
-                if self.mode == CertifyLoop::Continuous && n >= block_from as f64 =>
+                if self.mode != CertifyLoop::Event && n >= block_from as f64 =>
             {
                 CertifyStructure::Block
             }
@@ -233,7 +233,9 @@ impl CertifyWork {
         let z = n + n * n;
         match (self.mode, structure) {
             // one 2N cone and one N cone (the second-order cones are small)
-            (_, CertifyStructure::Block) => cone(2.0 * n) + cone(n),
+            (CertifyLoop::Continuous, CertifyStructure::Block) => cone(2.0 * n) + cone(n),
+            // periodic (§10): 2K flow cones of 3N, the jump and K + 1 nodes of 2N
+            (_, CertifyStructure::Block) => 2.0 * k * cone(3.0 * n) + (k + 2.0) * cone(2.0 * n),
             // the decay LMI (z, w) and W ≻ 0
             (CertifyLoop::Continuous, CertifyStructure::Full) => cone(z + n) + cone(z),
             // cliques {ε_x, w, ỹ_·j} and {ε_x, ỹ_·j}, one per player

@@ -18,7 +18,7 @@ pub fn render_certify(r: &CertifyReport) -> String {
     );
     let _ = writeln!(
         out,
-        "  alpha = {}  beta = {}  eta = {}   state dim N+N^2 = {}   LMI dim = {}   SDP variables = {}",
+        "  alpha = {}  beta = {}  eta = {}   dim of W's argument = {}   LMI dim = {}   SDP variables = {}",
         fmt_num(r.alpha),
         fmt_num(r.beta),
         fmt_num(r.eta),
@@ -49,18 +49,25 @@ pub fn render_certify(r: &CertifyReport) -> String {
             if r.structure == crate::certify::lmi::WStructure::Block {
                 let _ = writeln!(
                     out,
-                    "  note: the block certificate (W fixed up to P_0 and one scale per block) is weaker than the star LMI, most where beta is small against alpha; --structure star may certify this, at minutes and gigabytes from N = 12 on (proofs/certify.md §9)"
+                    "  note: the block certificate (W fixed up to P_0 and one scale per block) is weaker than the star LMI, most where beta is small against alpha; --structure star may certify this, at minutes and gigabytes from N = 12 on (proofs/certify.md §9, §10)"
                 );
             }
         }
     }
     let _ = writeln!(out, "  covers: {}", r.covers);
     if let Some(k) = r.clock_segments {
-        let _ = writeln!(
-            out,
-            "  Lyapunov function W(xi, s) = xi' P(s) xi, xi = (z, e), P(s) linear on {k} clock segment{} of [0, h]",
-            if k == 1 { "" } else { "s" }
-        );
+        let plural = if k == 1 { "" } else { "s" };
+        if r.structure == crate::certify::lmi::WStructure::Block {
+            let _ = writeln!(
+                out,
+                "  Lyapunov function W(zeta, s) = X' P_X(s) X + sum_j theta_j p_j' S_j(s) p_j, zeta = (x - x*, e_x, held consensus inputs u), X = (x - x*, e_x), p_j = G_j u_j + 1 e_x,j the predicted estimates, S_j Stein shapes of G_j = I - beta h H_j, P_X(s) linear on {k} clock segment{plural} of [0, h] (proofs/certify.md §10); C includes the gains between z and zeta"
+            );
+        } else {
+            let _ = writeln!(
+                out,
+                "  Lyapunov function W(xi, s) = xi' P(s) xi, xi = (z, e), P(s) linear on {k} clock segment{plural} of [0, h]"
+            );
+        }
     }
     let _ = writeln!(
         out,

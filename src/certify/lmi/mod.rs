@@ -33,7 +33,9 @@ pub(crate) use terms::{
 /// sparsity pattern (cliques {ε_x, w, ỹ_·j, e_·j, e_x,j}) that Clarabel decomposes.
 /// `Full` is a dense W, affordable for N ≤ 4. `Block` (continuous mode, [`super::block`]) is a
 /// W of the star pattern fixed up to N + N(N + 1)/2 numbers (block diagonal in the coordinates
-/// ȳ_·j = ỹ_·j − 1 ε_x,j, with the shapes of Lemma 1): its SDP has one cone of size 2N.
+/// ȳ_·j = ỹ_·j − 1 ε_x,j, with the shapes of Lemma 1): its SDP has one cone of size 2N; in
+/// periodic mode ([`super::sampled::block`]) a W in the predicted estimates with Stein shapes,
+/// cones of size 2N and 3N.
 /// `Auto` is resolved by [`WStructure::resolve`] before any problem is built.
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, clap::ValueEnum, schemars::JsonSchema,
@@ -61,11 +63,12 @@ impl WStructure {
     /// (proofs/certify.md §9), and at N = 10 the star one takes 17 s.
     pub const BLOCK_FROM: usize = 12;
 
-    /// `Auto` made concrete: `Block` for the continuous mode (the only one it covers) with
-    /// N ≥ [`WStructure::BLOCK_FROM`], else `Star`; every other structure is kept.
-    pub fn resolve(self, n: usize, continuous: bool) -> Self {
+    /// `Auto` made concrete: `Block` for the modes it covers (`covered`: continuous, and the
+    /// periodic law, proofs/certify.md §10) with N ≥ [`WStructure::BLOCK_FROM`], else `Star`;
+    /// every other structure is kept.
+    pub fn resolve(self, n: usize, covered: bool) -> Self {
         match self {
-            WStructure::Auto if continuous && n >= Self::BLOCK_FROM => WStructure::Block,
+            WStructure::Auto if covered && n >= Self::BLOCK_FROM => WStructure::Block,
             WStructure::Auto => WStructure::Star,
             other => other,
         }

@@ -16,6 +16,7 @@ pub use evidence::{proved_rate, verify_solution, BlockEvidence};
 use super::lmi::{
     build_phi_with, EventData, Layout, LqSystem, ProjectionModel, Sink, Var, Variables, WStructure,
 };
+use super::sampled::block::BlockSampledLmi;
 use super::sampled::{self, SampledLaw, SampledLmi};
 use super::verify;
 use nalgebra::{DMatrix, DVector};
@@ -33,6 +34,9 @@ pub enum LmiKind {
     },
     /// proofs/certify.md §8: checks every h, x̂ and ŷ held in between.
     Sampled(SampledLmi),
+    /// proofs/certify.md §10: the periodic law with checks every h, W fixed up to P_X(s) and
+    /// θ_j in the predicted estimates (`--structure block --mode periodic`).
+    SampledBlock(BlockSampledLmi),
 }
 
 /// What a block proves.
@@ -153,11 +157,32 @@ impl CertProblem {
         }
     }
 
+    /// The block certificate of the periodic law (§10) at check period `h` with `segments`
+    /// clock segments (a power of two). When some held consensus map G_j = I − βhH_j does not
+    /// contract there are no shapes: every solve is then infeasible and nothing verifies.
+    pub fn sampled_block(
+        sys: LqSystem,
+        h: f64,
+        segments: usize,
+        eta: f64,
+        k_delta: Vec<f64>,
+    ) -> Self {
+        let lmi = BlockSampledLmi::new(&sys, h, segments);
+        Self {
+            lmi: LmiKind::SampledBlock(lmi),
+            sys,
+            eta,
+            k_delta,
+            projection: ProjectionModel::Sector,
+        }
+    }
+
     /// The pattern of the Lyapunov matrix.
     pub fn structure(&self) -> WStructure {
         match &self.lmi {
             LmiKind::Continuous { vars, .. } => vars.structure,
             LmiKind::Sampled(s) => s.structure,
+            LmiKind::SampledBlock(_) => WStructure::Block,
         }
     }
 
@@ -165,6 +190,7 @@ impl CertProblem {
     pub fn check_period(&self) -> Option<f64> {
         match &self.lmi {
             LmiKind::Sampled(s) => Some(s.h),
+            LmiKind::SampledBlock(b) => Some(b.h),
             LmiKind::Continuous { .. } => None,
         }
     }
@@ -174,6 +200,7 @@ impl CertProblem {
         match &self.lmi {
             LmiKind::Continuous { event, .. } => event.is_some(),
             LmiKind::Sampled(s) => s.law.is_event(),
+            LmiKind::SampledBlock(_) => false,
         }
     }
 
@@ -182,6 +209,7 @@ impl CertProblem {
         match &self.lmi {
             LmiKind::Continuous { vars, .. } => vars.nz,
             LmiKind::Sampled(s) => s.vars.lay.xi_dim(),
+            LmiKind::SampledBlock(b) => b.lay.state_dim(),
         }
     }
 
@@ -195,6 +223,7 @@ impl CertProblem {
         match &self.lmi {
             LmiKind::Continuous { vars, .. } => vars.len(),
             LmiKind::Sampled(s) => s.vars.len(),
+            LmiKind::SampledBlock(b) => b.len(),
         }
     }
 
@@ -203,6 +232,7 @@ impl CertProblem {
         match &self.lmi {
             LmiKind::Continuous { vars, .. } => vars.w_pairs.len()..vars.len(),
             LmiKind::Sampled(s) => s.vars.nonnegative(),
+            LmiKind::SampledBlock(b) => b.nonnegative(),
         }
     }
 
@@ -225,6 +255,13 @@ impl CertProblem {
                         for node in 0..s.vars.nodes() {
                             c[s.vars.p(node, k)] = 1.0 / d;
                         }
+                    }
+                }
+            }
+            LmiKind::SampledBlock(b) => {
+                for node in 0..b.nodes() {
+                    for a in 0..2 * b.lay.n {
+                        c[b.p(node, a, a)] = 1.0 / (2 * b.lay.n) as f64;
                     }
                 }
             }
@@ -313,6 +350,45 @@ impl CertProblem {
                 });
                 blocks
             }
+            LmiKind::SampledBlock(b) => {
+                let k = b.segments;
+                let lay = b.lay;
+                let mut blocks: Vec<BlockSpec> = (0..=k)
+                    .map(|node| BlockSpec {
+                        id: BlockId::P(node),
+                        claim: format!("W(·, s = {}h) ≻ 0", b.clock(node)),
+                        dim: lay.state_dim(),
+                        role: BlockRole::Lyapunov,
+                        negate: false,
+                        in_sdp: true,
+                    })
+                    .collect();
+                for seg in 0..k {
+                    for node in [seg, seg + 1] {
+                        blocks.push(BlockSpec {
+                            id: BlockId::Flow(seg, node),
+                            claim: format!(
+                                "flow on segment {} at s = {}h: Ψ_γ ≺ 0",
+                                seg + 1,
+                                b.clock(node)
+                            ),
+                            dim: lay.flow_dim(),
+                            role: BlockRole::Decay,
+                            negate: true,
+                            in_sdp: true,
+                        });
+                    }
+                }
+                blocks.push(BlockSpec {
+                    id: BlockId::Jump,
+                    claim: "jump: W(ζ⁺, 0) ≤ W(ζ⁻, h) (every player broadcasts)".to_string(),
+                    dim: lay.state_dim(),
+                    role: BlockRole::Jump,
+                    negate: false,
+                    in_sdp: true,
+                });
+                blocks
+            }
         }
     }
 
@@ -346,6 +422,11 @@ impl CertProblem {
             (LmiKind::Sampled(s), BlockId::Jump) => {
                 sampled::emit_jump(&self.sys, &s.vars, &s.law, sink)
             }
+            (LmiKind::SampledBlock(b), BlockId::P(node)) => b.emit_w(&self.sys, node, sink),
+            (LmiKind::SampledBlock(b), BlockId::Flow(seg, node)) => {
+                b.emit_flow(&self.sys, seg, node, gamma, sink)
+            }
+            (LmiKind::SampledBlock(b), BlockId::Jump) => b.emit_jump(&self.sys, sink),
             _ => unreachable!("block {id:?} is not a block of this LMI"),
         }
     }
@@ -360,7 +441,10 @@ impl CertProblem {
     ) -> (DMatrix<f64>, f64) {
         let mut sink = verify::EvalSink::new(values, spec.dim, self.sys.data_units);
         self.emit(spec.id, gamma, &mut sink);
-        let (g, rho) = if spec.role == BlockRole::Lyapunov {
+        // the block certificate's W is formed from products with the shapes and the data
+        let exact =
+            spec.role == BlockRole::Lyapunov && !matches!(self.lmi, LmiKind::SampledBlock(_));
+        let (g, rho) = if exact {
             (sink.finish_exact(), 0.0)
         } else {
             sink.finish()
@@ -376,6 +460,9 @@ impl CertProblem {
             (LmiKind::Continuous { vars, .. }, BlockId::Phi) => (vars.w_matrix(values), spec.dim),
             (LmiKind::Sampled(s), BlockId::Flow(_, node)) => {
                 (s.vars.p_matrix(node, values), spec.dim)
+            }
+            (LmiKind::SampledBlock(b), BlockId::Flow(_, node)) => {
+                return Some(b.gamma_slope(&self.sys, node, values));
             }
             _ => return None,
         };
@@ -419,6 +506,7 @@ impl CertProblem {
             let r = match &self.lmi {
                 LmiKind::Continuous { .. } => super::linear::linear_rate(&self.sys, &slope),
                 LmiKind::Sampled(s) => sampled::periodic_rate(&self.sys, &slope, s.h),
+                LmiKind::SampledBlock(b) => sampled::periodic_rate(&self.sys, &slope, b.h),
             };
             match r {
                 Some(r) if r.is_finite() => ub = ub.min(r),
@@ -431,11 +519,23 @@ impl CertProblem {
         ub
     }
 
+    /// c with ‖z(t)‖² ≤ c · W(t)/λ_min(W) · λ_max(W(0))/W(0) … the factor the envelope
+    /// √(c λ_max / λ_min) needs beyond the Lyapunov matrices: 1 when W acts on z (or on ξ ⊇ z);
+    /// for the block certificate, whose W acts on ζ = (ε_x, e_x, u), the gains z ↔ ζ
+    /// ([`BlockSampledLmi::envelope_gain`]).
+    pub fn envelope_gain(&self) -> f64 {
+        match &self.lmi {
+            LmiKind::SampledBlock(b) => b.envelope_gain(&self.sys),
+            _ => 1.0,
+        }
+    }
+
     /// max_i τ_i K_i (the δ slack of the no-trigger condition), `None` without one.
     pub fn tau_k_max(&self, values: &[f64]) -> Option<f64> {
         let tau = |i: usize| match &self.lmi {
             LmiKind::Continuous { vars, .. } => values[vars.position(Var::Tau(i))],
             LmiKind::Sampled(s) => values[s.vars.tau(i)],
+            LmiKind::SampledBlock(_) => 0.0,
         };
         self.has_delta_term().then(|| {
             (0..self.sys.n)

@@ -16,13 +16,14 @@
 //! check maps it by the held consensus map alone, p_j⁺ = G_j p_j⁻.
 //!
 //! **Certificate.** W(ζ, s) = Xᵀ P_X(s) X + Σ_j θ_j p_jᵀ S_j(s) p_j with X = (ε_x, e_x), P_X(s)
-//! linear on each of K clock segments (K a power of two, so the nodes s_k = k h/K are exact),
+//! linear on each of K clock segments (nodes s_k = k h/K),
 //! θ_j > 0, slope multipliers λ constant on each segment, and the fixed shapes
 //! S_j(s) = S_j − (s/h)(1 − c) I with G_jᵀ S_j G_j − S_j = −I (Stein; needs ρ(G_j) < 1) and
 //! c = [`JUMP_SHARE`]: the flow dissipates θ_j (1 − c)/h ‖p_j‖² and the jump keeps θ_j c ‖p_j‖².
 //! Blocks: P_X(s_k) ≻ 0 and θ_j S_j(s_k) ≻ 0 at every node; the flow form at both ends of every
 //! segment (in (ζ, w); affine in s there); the jump W(ζ⁻, h) − W(ζ⁺, 0), block diagonal in
-//! (X, p). [`BlockSampledLmi::verify`] checks them in full (dimensions 3N + N² and 2N + N²);
+//! (X, p). `certify`'s verification checks them in full (dimensions 3N + N² and 2N + N²;
+//! W(·, s_k) as forms in ζ);
 //! the SDP ([`solve`]) works on the flow forms Schur-complemented over every p_j.
 
 use crate::certify::lmi::{he_add, LqSystem, Sink};
@@ -69,7 +70,7 @@ pub const JUMP_SHARE: f64 = 1.0 / 16.0;
 pub struct BlockSampledLmi {
     pub lay: BlockLayout,
     pub h: f64,
-    /// K, a power of two.
+    /// K.
     pub segments: usize,
     /// S_j (Stein: G_jᵀ S_j G_j − S_j = −I, G_j = I − β h H_j).
     pub shapes: Vec<DMatrix<f64>>,
@@ -85,18 +86,24 @@ fn tri(a: usize, b: usize) -> usize {
 type Terms = Vec<(usize, Vec<f64>)>;
 
 impl BlockSampledLmi {
-    /// `None` when some held consensus map G_j = I − βhH_j does not contract (no shape), or
-    /// `segments` is not a power of two.
-    pub fn new(sys: &LqSystem, h: f64, segments: usize) -> Option<Self> {
-        if !segments.is_power_of_two() || !(h > 0.0) {
-            return None;
-        }
-        Some(Self {
+    /// With no shapes when some held consensus map G_j = I − βhH_j does not contract (then
+    /// W has no p part, no block can be proved and [`solve`] reports infeasibility).
+    pub fn new(sys: &LqSystem, h: f64, segments: usize) -> Self {
+        Self {
             lay: BlockLayout { n: sys.n },
             h,
-            segments,
-            shapes: shapes(sys, h)?,
-        })
+            segments: segments.max(1),
+            shapes: if h > 0.0 {
+                shapes(sys, h).unwrap_or_default()
+            } else {
+                Vec::new()
+            },
+        }
+    }
+
+    /// Every G_j contracts (the shapes exist).
+    pub fn has_shapes(&self) -> bool {
+        self.shapes.len() == self.lay.n
     }
 
     fn np(&self) -> usize {
@@ -128,15 +135,16 @@ impl BlockSampledLmi {
     pub fn nonnegative(&self) -> std::ops::Range<usize> {
         self.nodes() * self.np()..self.len()
     }
-    /// s_node / h = node/K (exact: K is a power of two).
+    /// s_node / h = fl(node/K) (one rounding, none for K a power of two: a derived data value
+    /// inside the verification's allowance, like s_node and (s/h)(1 − c), which have two).
     pub fn clock(&self, node: usize) -> f64 {
         node as f64 / self.segments as f64
     }
-    /// s at `node` (exact).
+    /// s at `node`.
     pub fn s(&self, node: usize) -> f64 {
         self.h * self.clock(node)
     }
-    /// (s/h)(1 − c): how much of I the shape has lost at `node` (exact).
+    /// (s/h)(1 − c): how much of I the shape has lost at `node`.
     fn lost(&self, node: usize) -> f64 {
         self.clock(node) * (1.0 - JUMP_SHARE)
     }
@@ -158,23 +166,6 @@ impl BlockSampledLmi {
         for b in 0..2 * self.lay.n {
             for a in 0..=b {
                 sink.add(a, b, self.p(node, a, b), &[1.0]);
-            }
-        }
-    }
-
-    /// blockdiag_j(θ_j S_j(s_node)) ≻ 0, the p part of W (local indices j N + a).
-    pub fn emit_lyapunov_p(&self, node: usize, sink: &mut dyn Sink) {
-        let n = self.lay.n;
-        for (j, s) in self.shapes.iter().enumerate() {
-            for b in 0..n {
-                for a in 0..=b {
-                    if s[(a, b)] != 0.0 {
-                        sink.add(j * n + a, j * n + b, self.theta(j), &[s[(a, b)]]);
-                    }
-                }
-                if node > 0 {
-                    sink.add(j * n + b, j * n + b, self.theta(j), &[-self.lost(node)]);
-                }
             }
         }
     }
@@ -243,7 +234,7 @@ impl BlockSampledLmi {
     /// γ slope of the flow).
     pub fn emit_w(&self, sys: &LqSystem, node: usize, sink: &mut dyn Sink) {
         self.emit_lyapunov_x(node, sink);
-        for j in 0..self.lay.n {
+        for j in 0..self.shapes.len() {
             self.emit_p_form(sys, j, &self.shape_coeff(j, node), sink);
         }
     }
@@ -293,7 +284,7 @@ impl BlockSampledLmi {
         self.emit_x_flow(segment, node, gamma, sink);
         let lost = self.lost(node);
         let inv_h = 1.0 / self.h;
-        for j in 0..n {
+        for j in 0..self.shapes.len() {
             // θ_j p_jᵀ (Ṡ + 2γ S_j(s)) p_j
             let coeff = |a: usize, b: usize| {
                 let mut c = Vec::new();
@@ -423,6 +414,23 @@ impl BlockSampledLmi {
         }
     }
 
+    /// c = c_in c_out with ‖z(t)‖² ≤ c_out ‖ζ(t)‖² on every [t_k, t_{k+1}) and
+    /// ‖ζ(0⁺)‖² ≤ c_in ‖z(0)‖², so the envelope is ‖z(t)‖ ≤ √(c λ_max(W(0)) / λ_min(W)) ‖z(0)‖
+    /// e^{−γt}. z = (ε_x, ỹ), ỹ_·j = G_j(s) u_j + 1 (ε_x,j + e_x,j): ‖z‖ ≤ (1 + √N)‖ε_x‖ +
+    /// √N ‖e_x‖ + g ‖u‖ with g ≥ ‖G_j(s)‖ (1 + βh‖H_j‖_F), so c_out = (1 + √N)² + N + g²; at
+    /// t = 0⁺, e_x = 0 and u_j = ỹ_·j − 1 ε_x,j, so ‖ζ‖ ≤ ‖z‖ + √N ‖ε_x‖ and c_in = (1 + √N)².
+    /// Rounded up.
+    pub fn envelope_gain(&self, sys: &LqSystem) -> f64 {
+        let n = sys.n as f64;
+        let g = sys
+            .h_blocks
+            .iter()
+            .map(|h| 1.0 + sys.beta * self.h * h.norm())
+            .fold(1.0, f64::max);
+        let root = 1.0 + n.sqrt();
+        (root * root + n + g * g) * root * root * (1.0 + 1e-9)
+    }
+
     /// D with Flow(γ + d) = Flow(γ) + d·D: 2·(W(·, s_node) in ζ) ⊕ 0 on w (float).
     pub fn gamma_slope(&self, sys: &LqSystem, node: usize, x: &[f64]) -> DMatrix<f64> {
         let d = self.lay.flow_dim();
@@ -432,77 +440,6 @@ impl BlockSampledLmi {
         };
         self.emit_w(sys, node, &mut sink);
         sink.m * 2.0
-    }
-}
-
-/// One block of the verification: what it claims and whether it was proved.
-#[derive(Debug, Clone)]
-pub struct BlockCheck {
-    pub claim: String,
-    pub dim: usize,
-    pub proved_margin: f64,
-    pub verified: bool,
-}
-
-impl BlockSampledLmi {
-    /// The a-posteriori check of a certificate vector at rate γ (θ and λ below 0 set to 0):
-    /// every block formed from the binary64 numbers with the rounding bound of
-    /// `verify::EvalSink` and proved positive definite by `verify::is_positive_definite`
-    /// (proofs/certify.md §4), P_X(s_k) exactly.
-    pub fn verify(&self, sys: &LqSystem, x: &[f64], gamma: f64) -> Vec<BlockCheck> {
-        use crate::certify::verify::{self, EvalSink};
-        let mut values = x.to_vec();
-        for k in self.nonnegative() {
-            if !(values[k] >= 0.0) {
-                values[k] = 0.0;
-            }
-        }
-        let lay = self.lay;
-        let n = lay.n;
-        let units = sys.data_units;
-        let check = |claim: String, dim: usize, g: DMatrix<f64>, rho: f64| {
-            let lambda_min = verify::lambda_min(&g);
-            let c = verify::is_positive_definite(&g, rho, 0.5 * lambda_min);
-            BlockCheck {
-                claim,
-                dim,
-                proved_margin: c.proved_margin,
-                verified: c.passed,
-            }
-        };
-        let mut out = Vec::new();
-        for node in 0..self.nodes() {
-            let mut sink = EvalSink::new(&values, 2 * n, units);
-            self.emit_lyapunov_x(node, &mut sink);
-            out.push(check(
-                format!("P_X(s_{node}) ≻ 0"),
-                2 * n,
-                sink.finish_exact(),
-                0.0,
-            ));
-            let mut sink = EvalSink::new(&values, n * n, units);
-            self.emit_lyapunov_p(node, &mut sink);
-            let (g, rho) = sink.finish();
-            out.push(check(format!("θ_j S_j(s_{node}) ≻ 0"), n * n, g, rho));
-        }
-        for seg in 0..self.segments {
-            for node in [seg, seg + 1] {
-                let mut sink = EvalSink::new(&values, lay.flow_dim(), units);
-                self.emit_flow(sys, seg, node, gamma, &mut sink);
-                let (g, rho) = sink.finish();
-                out.push(check(
-                    format!("flow on segment {} at s_{node} ≺ 0", seg + 1),
-                    lay.flow_dim(),
-                    -g,
-                    rho,
-                ));
-            }
-        }
-        let mut sink = EvalSink::new(&values, lay.state_dim(), units);
-        self.emit_jump(sys, &mut sink);
-        let (g, rho) = sink.finish();
-        out.push(check("jump ≻ 0".to_string(), lay.state_dim(), g, rho));
-        out
     }
 }
 
@@ -583,7 +520,12 @@ pub(crate) fn reduced_flow(
             let hj = &sys.h_blocks[j];
             let g = &eye - hj * (sys.beta * lmi.h);
             let gs = &eye - hj * (sys.beta * lmi.s(node));
-            let b = gs * g.lu().try_inverse()?;
+            // B = G_j(s) G_j⁻¹ (exactly I at s = h)
+            let b = if node == lmi.segments {
+                eye.clone()
+            } else {
+                gs * g.lu().try_inverse()?
+            };
             let sj = lmi.shape_at(j, node);
             let dhat = &eye * ((1.0 - JUMP_SHARE) / lmi.h) - &sj * (2.0 * gamma);
             let d_min = dhat.clone().symmetric_eigen().eigenvalues.min();
@@ -652,6 +594,8 @@ mod solve {
 
     /// The constraint matrix being built: s = b − A x.
     struct Builder {
+        /// x_v = scale_v · x̂_v: the solver works on x̂ (θ_j in units of 1/λ_min(D̂_j)).
+        scale: Vec<f64>,
         a: BTreeMap<(usize, usize), f64>,
         b: Vec<f64>,
         cones: Vec<SupportedConeT<f64>>,
@@ -659,6 +603,7 @@ mod solve {
 
     impl Builder {
         fn add(&mut self, row: usize, col: usize, v: f64) {
+            let v = v * self.scale.get(col).copied().unwrap_or(1.0);
             *self.a.entry((row, col)).or_insert(0.0) += v;
         }
         /// sign · G(x) − I ∈ PSD(d), G given by its terms (p, q, var, coefficient).
@@ -721,6 +666,9 @@ mod solve {
             solve_time: 0.0,
             primal_infeasible: true,
         };
+        if !lmi.has_shapes() {
+            return Ok(infeasible());
+        }
         let mut red = Vec::new();
         for node in 0..=k {
             match reduced_flow(sys, lmi, node, gamma) {
@@ -729,6 +677,7 @@ mod solve {
             }
         }
         let mut bld = Builder {
+            scale: vec![1.0; len],
             a: BTreeMap::new(),
             b: Vec::new(),
             cones: Vec::new(),
@@ -742,6 +691,7 @@ mod solve {
                 .map(|node| red[node][j].d_min)
                 .fold(f64::INFINITY, f64::min);
             linear.push((vec![(lmi.theta(j), d_min)], 1.0));
+            bld.scale[lmi.theta(j)] = 1.0 / d_min;
         }
         for node in 0..=k {
             let d = 2 * n;
@@ -797,6 +747,10 @@ mod solve {
                         }
                     }
                 }
+                let t: Vec<_> = t
+                    .into_iter()
+                    .map(|(p, q, v, c)| (p, q, v, c * lmi.h))
+                    .collect();
                 bld.psd(3 * n, -1.0, &t);
             }
         }
@@ -831,11 +785,18 @@ mod solve {
         for v in c.iter_mut().skip(len) {
             *v = 1.0 / (n * n) as f64;
         }
+        for (v, s) in c.iter_mut().zip(&bld.scale) {
+            *v *= s;
+        }
         let solver = sdp::run(&c, &amat, &bld.b, &bld.cones, depth)?;
         let sol = &solver.solution;
         Ok(SdpOutcome {
             status: sdp::status_of(sol.status),
-            x: sol.x[..len].to_vec(),
+            x: sol.x[..len]
+                .iter()
+                .zip(&bld.scale)
+                .map(|(x, s)| x * s)
+                .collect(),
             iterations: sol.iterations,
             solve_time: sol.solve_time,
             primal_infeasible: sol.status == clarabel::solver::SolverStatus::PrimalInfeasible,
@@ -910,7 +871,8 @@ mod tests {
 
     fn setup() -> (LqSystem, BlockSampledLmi, Vec<f64>) {
         let sys = fixtures::system();
-        let lmi = BlockSampledLmi::new(&sys, H, K).expect("the held consensus maps contract");
+        let lmi = BlockSampledLmi::new(&sys, H, K);
+        assert!(lmi.has_shapes(), "the held consensus maps contract");
         let x = point(&lmi);
         (sys, lmi, x)
     }
@@ -929,11 +891,7 @@ mod tests {
             );
         }
         // a held map that does not contract has no shape
-        assert!(BlockSampledLmi::new(&sys, 10.0, 1).is_none());
-        assert!(
-            BlockSampledLmi::new(&sys, H, 3).is_none(),
-            "K must be a power of two"
-        );
+        assert!(!BlockSampledLmi::new(&sys, 10.0, 1).has_shapes());
     }
 
     #[test]
@@ -1052,11 +1010,12 @@ mod tests {
         let (m, _) = crate::certify::lq_data(&problem).unwrap();
         let sys = LqSystem::new(m, &problem.network, 0.14, 10.0);
         let h = 0.005;
-        let lmi = BlockSampledLmi::new(&sys, h, 1).unwrap();
+        let lmi = BlockSampledLmi::new(&sys, h, 1);
+        let cp = crate::certify::CertProblem::sampled_block(sys.clone(), h, 1, 10.0, vec![1.0; 5]);
         for gamma in [0.0, 0.02] {
             let out = solve(&sys, &lmi, gamma, SolveDepth::Converged).unwrap();
-            let checks = lmi.verify(&sys, &out.x, gamma);
-            assert!(checks.iter().all(|c| c.verified), "γ = {gamma}: {checks:?}");
+            let ev = crate::certify::verify_solution(&cp, &out.x, gamma);
+            assert!(ev.verified, "γ = {gamma}: {:?}", ev.failure);
         }
         let ub = [0.0, 1.0]
             .iter()
@@ -1065,9 +1024,6 @@ mod tests {
             })
             .fold(f64::INFINITY, f64::min);
         let out = solve(&sys, &lmi, 1.05 * ub, SolveDepth::Converged).unwrap();
-        assert!(!lmi
-            .verify(&sys, &out.x, 1.05 * ub)
-            .iter()
-            .all(|c| c.verified));
+        assert!(!crate::certify::verify_solution(&cp, &out.x, 1.05 * ub).verified);
     }
 }
