@@ -268,11 +268,11 @@ impl Workload {
     fn smaller_alternative(&self, players: usize) -> &'static str {
         match self {
             Workload::Certify(c)
-                if c.mode != CertifyLoop::Continuous
+                if c.mode == CertifyLoop::Event
                     && matches!(c.structure, CertifyStructure::Auto { block_from } if players >= block_from) =>
             {
-                "; `--mode continuous` (the block certificate, tens of players, but for the \
-                 continuous idealisation, not the loop as run) fits in far less"
+                "; `--mode periodic` (the block certificate of the loop as run when every \
+                 player broadcasts at every check, tens of players) fits in far less"
             }
             _ => "",
         }
