@@ -78,6 +78,52 @@ pub struct BlockSpec {
     pub in_sdp: bool,
 }
 
+/// The blocks of a clock-dependent certificate with K = `segments`: the Lyapunov matrix at every
+/// node (`lyapunov(node, name)`), the flow condition at both ends of every segment, the jump.
+fn clock_blocks(
+    segments: usize,
+    lyapunov: &dyn Fn(usize, &str) -> BlockSpec,
+    flow_dim: usize,
+    jump_claim: String,
+    jump_dim: usize,
+) -> Vec<BlockSpec> {
+    let k = segments;
+    let node_name = |node: usize| match node {
+        0 => "s = 0".to_string(),
+        n if n == k => "s = h".to_string(),
+        1 => format!("s = h/{k}"),
+        n => format!("s = {n}h/{k}"),
+    };
+    let mut blocks: Vec<BlockSpec> = (0..=k)
+        .map(|node| lyapunov(node, &node_name(node)))
+        .collect();
+    for seg in 0..k {
+        for node in [seg, seg + 1] {
+            blocks.push(BlockSpec {
+                id: BlockId::Flow(seg, node),
+                claim: format!(
+                    "flow on segment {} at {}: Ψ_γ ≺ 0",
+                    seg + 1,
+                    node_name(node)
+                ),
+                dim: flow_dim,
+                role: BlockRole::Decay,
+                negate: true,
+                in_sdp: true,
+            });
+        }
+    }
+    blocks.push(BlockSpec {
+        id: BlockId::Jump,
+        claim: jump_claim,
+        dim: jump_dim,
+        role: BlockRole::Jump,
+        negate: false,
+        in_sdp: true,
+    });
+    blocks
+}
+
 /// Everything the certificate of one (α, β, σ, mode, h) needs.
 #[derive(Debug, Clone)]
 pub struct CertProblem {
@@ -303,91 +349,42 @@ impl CertProblem {
             LmiKind::Sampled(s) => {
                 let lay = s.vars.lay;
                 let k = s.vars.segments;
-                let node_name = |node: usize| match node {
-                    0 => "s = 0".to_string(),
-                    n if n == k => "s = h".to_string(),
-                    1 => format!("s = h/{k}"),
-                    n => format!("s = {n}h/{k}"),
-                };
-                let mut blocks: Vec<BlockSpec> = (0..=k)
-                    .map(|node| BlockSpec {
+                clock_blocks(
+                    k,
+                    &|node, name| BlockSpec {
                         id: BlockId::P(node),
-                        claim: format!("P({}) ≻ 0", node_name(node)),
+                        claim: format!("P({name}) ≻ 0"),
                         dim: lay.xi_dim(),
                         role: BlockRole::Lyapunov,
                         negate: false,
                         in_sdp: node < k,
-                    })
-                    .collect();
-                for seg in 0..k {
-                    for node in [seg, seg + 1] {
-                        blocks.push(BlockSpec {
-                            id: BlockId::Flow(seg, node),
-                            claim: format!(
-                                "flow on segment {} at {}: Ψ_γ ≺ 0",
-                                seg + 1,
-                                node_name(node)
-                            ),
-                            dim: lay.flow_dim(),
-                            role: BlockRole::Decay,
-                            negate: true,
-                            in_sdp: true,
-                        });
-                    }
-                }
-                blocks.push(BlockSpec {
-                    id: BlockId::Jump,
-                    claim: match s.law {
+                    },
+                    lay.flow_dim(),
+                    match s.law {
                         SampledLaw::Periodic => "jump: W(ξ⁺, 0) ≤ W(ξ⁻, h) (e⁺ = 0)".to_string(),
                         SampledLaw::Event(_) => {
                             "jump: W(ξ⁺, 0) ≤ W(ξ⁻, h) + Σ τ_i K_i δ_i (S-procedure)".to_string()
                         }
                     },
-                    dim: s.jump_dim(),
-                    role: BlockRole::Jump,
-                    negate: false,
-                    in_sdp: true,
-                });
-                blocks
+                    s.jump_dim(),
+                )
             }
             LmiKind::SampledBlock(b) => {
-                let k = b.segments;
                 let lay = b.lay;
-                let mut blocks: Vec<BlockSpec> = (0..=k)
-                    .map(|node| BlockSpec {
+                clock_blocks(
+                    b.segments,
+                    &|node, name| BlockSpec {
                         id: BlockId::P(node),
-                        claim: format!("W(·, s = {}h) ≻ 0", b.clock(node)),
+                        claim: format!("W(·, {name}) ≻ 0"),
                         dim: lay.state_dim(),
                         role: BlockRole::Lyapunov,
                         negate: false,
                         in_sdp: true,
-                    })
-                    .collect();
-                for seg in 0..k {
-                    for node in [seg, seg + 1] {
-                        blocks.push(BlockSpec {
-                            id: BlockId::Flow(seg, node),
-                            claim: format!(
-                                "flow on segment {} at s = {}h: Ψ_γ ≺ 0",
-                                seg + 1,
-                                b.clock(node)
-                            ),
-                            dim: lay.flow_dim(),
-                            role: BlockRole::Decay,
-                            negate: true,
-                            in_sdp: true,
-                        });
-                    }
-                }
-                blocks.push(BlockSpec {
-                    id: BlockId::Jump,
-                    claim: "jump: W(ζ⁺, 0) ≤ W(ζ⁻, h) (every player broadcasts)".to_string(),
-                    dim: lay.state_dim(),
-                    role: BlockRole::Jump,
-                    negate: false,
-                    in_sdp: true,
-                });
-                blocks
+                    },
+                    lay.flow_dim(),
+                    "jump: W(ζ⁺, 0) ≤ W(ζ⁻, h) (every player broadcasts)".to_string(),
+                    lay.state_dim(),
+                )
             }
         }
     }
