@@ -258,12 +258,26 @@ fn block_structure_in_event_mode_is_refused() {
     );
     assert!(out.stdout.is_empty());
     assert_eq!(
-        WStructure::Auto.resolve(20, false),
+        WStructure::Auto.resolve(20, CertifyMode::Event),
         WStructure::Star,
-        "auto outside the continuous mode"
+        "auto in event mode"
     );
-    assert_eq!(WStructure::Auto.resolve(11, true), WStructure::Star);
-    assert_eq!(WStructure::Auto.resolve(12, true), WStructure::Block);
+    assert_eq!(
+        WStructure::Auto.resolve(11, CertifyMode::Continuous),
+        WStructure::Star
+    );
+    assert_eq!(
+        WStructure::Auto.resolve(12, CertifyMode::Continuous),
+        WStructure::Block
+    );
+    assert_eq!(
+        WStructure::Auto.resolve(7, CertifyMode::Periodic),
+        WStructure::Star
+    );
+    assert_eq!(
+        WStructure::Auto.resolve(8, CertifyMode::Periodic),
+        WStructure::Block
+    );
 }
 
 /// The evidence summary ("proved W >= m I" / "W > 0 NOT proved", the same for −Φ) says of each

@@ -372,9 +372,7 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
         )));
     }
     let mode = options.mode;
-    let structure = options
-        .structure
-        .resolve(problem.network.players(), mode != CertifyMode::Event);
+    let structure = options.structure.resolve(problem.network.players(), mode);
     if options.clock_segments == Some(0) {
         return Err(Error::Argument(
             "--clock-segments must be at least 1".into(),

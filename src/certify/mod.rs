@@ -410,8 +410,9 @@ pub fn workload(
             WStructure::Star => CertifyStructure::Star,
             WStructure::Full => CertifyStructure::Full,
             WStructure::Block => CertifyStructure::Block,
+            // event mode never resolves to block; its hint names periodic mode from there on
             WStructure::Auto => CertifyStructure::Auto {
-                block_from: WStructure::BLOCK_FROM,
+                block_from: WStructure::block_from(mode).unwrap_or(WStructure::BLOCK_FROM_PERIODIC),
             },
         },
         clock_segments: clock_segments.unwrap_or(1),

@@ -205,7 +205,8 @@ pub enum CertifyStructure {
     Star,
     Full,
     Block,
-    /// Block in continuous mode from this many players on, star otherwise.
+    /// Block in continuous and periodic mode from this many players on (the mode's own
+    /// threshold), star otherwise.
     Auto {
         block_from: usize,
     },

@@ -63,14 +63,29 @@ impl WStructure {
     /// (proofs/certify.md §9), and at N = 10 the star one takes 17 s.
     pub const BLOCK_FROM: usize = 12;
 
-    /// `Auto` made concrete: `Block` for the modes it covers (`covered`: continuous, and the
-    /// periodic law, proofs/certify.md §10) with N ≥ [`WStructure::BLOCK_FROM`], else `Star`;
-    /// every other structure is kept.
-    pub fn resolve(self, n: usize, covered: bool) -> Self {
-        match self {
-            WStructure::Auto if covered && n >= Self::BLOCK_FROM => WStructure::Block,
-            WStructure::Auto => WStructure::Star,
-            other => other,
+    /// From this many players on, `Auto` is `Block` in periodic mode: at N = 8 (β = 10,
+    /// h = 0.005, rate search only) the star LMI over ξ = (z, e) took 191 s and 1.7 GB for rate
+    /// 0.0518 where the block certificate took 5.5 s and 93 MB for 0.0481; at N = 10, 751 s and
+    /// 4.8 GB against 16 s and 0.2 GB (proofs/certify.md §10).
+    pub const BLOCK_FROM_PERIODIC: usize = 8;
+
+    /// The player count from which `Auto` is `Block` in `mode` (`None`: never, event mode).
+    pub fn block_from(mode: super::CertifyMode) -> Option<usize> {
+        match mode {
+            super::CertifyMode::Continuous => Some(Self::BLOCK_FROM),
+            super::CertifyMode::Periodic => Some(Self::BLOCK_FROM_PERIODIC),
+            super::CertifyMode::Event => None,
+        }
+    }
+
+    /// `Auto` made concrete: `Block` in the modes it covers (continuous, and the periodic law,
+    /// proofs/certify.md §10) from [`WStructure::block_from`] players on, else `Star`; every
+    /// other structure is kept.
+    pub fn resolve(self, n: usize, mode: super::CertifyMode) -> Self {
+        match (self, Self::block_from(mode)) {
+            (WStructure::Auto, Some(from)) if n >= from => WStructure::Block,
+            (WStructure::Auto, _) => WStructure::Star,
+            (other, _) => other,
         }
     }
 }
