@@ -224,11 +224,7 @@ mod solve {
     use crate::certify::problem::{CertProblem, LmiKind};
     use crate::certify::sdp::{self, SdpOutcome, SolveDepth};
     use crate::certify::{CertifyError, SolverStatus};
-    use clarabel::algebra::CscMatrix;
-    use clarabel::solver::SupportedConeT;
     use nalgebra::DMatrix;
-    use std::collections::BTreeMap;
-    use std::f64::consts::SQRT_2;
 
     /// The block certificate's SDP at rate γ (continuous mode, e = 0); the returned point is the
     /// star-pattern SDP vector of `cp` (see [`super::star_vector`]), verified by the caller.
@@ -256,67 +252,26 @@ mod solve {
         };
         let red = Reduced::new(sys);
         let nvar = red.len();
-        // constraint matrix as a map (row, column) → value; s = b − A x
-        let mut a: BTreeMap<(usize, usize), f64> = BTreeMap::new();
-        let mut b = Vec::new();
-        let mut cones = Vec::new();
-        let mut add = |row: usize, col: usize, v: f64| *a.entry((row, col)).or_insert(0.0) += v;
+        let mut bld = sdp::ConeBuilder::new(Vec::new());
         // P_0 − I ∈ PSD(N)
-        for q in 0..n {
-            for p in 0..=q {
-                let scale = if p == q { 1.0 } else { SQRT_2 };
-                add(sdp::svec_index(p, q), red.p0(p, q), -scale);
-            }
-        }
-        let mut offset = n * (n + 1) / 2;
-        b.resize(offset, 0.0);
-        for p in 0..n {
-            b[sdp::svec_index(p, p)] = -1.0;
-        }
-        cones.push(SupportedConeT::PSDTriangleConeT(n));
+        let p0: Vec<_> = (0..n)
+            .flat_map(|q| (0..=q).map(move |p| (p, q)))
+            .map(|(p, q)| (p, q, red.p0(p, q), 1.0))
+            .collect();
+        bld.psd(n, 1.0, &p0);
         // −Ψ − I ∈ PSD(2N)
-        let d = 2 * n;
-        for (p, q, v, c) in psi_terms(sys, &red, &shapes, gamma) {
-            let (p, q) = (p.min(q), p.max(q));
-            let scale = if p == q { 1.0 } else { SQRT_2 };
-            add(offset + sdp::svec_index(p, q), v, scale * c);
-        }
-        b.resize(offset + d * (d + 1) / 2, 0.0);
-        for p in 0..d {
-            b[offset + sdp::svec_index(p, p)] = -1.0;
-        }
-        cones.push(SupportedConeT::PSDTriangleConeT(d));
-        offset += d * (d + 1) / 2;
+        bld.psd(2 * n, -1.0, &psi_terms(sys, &red, &shapes, gamma));
         // λ ≥ 0, θ ≥ 1/β
-        for i in 0..n {
-            add(offset + i, red.lambda(i), -1.0);
-            b.push(0.0);
-        }
-        for j in 0..n {
-            add(offset + n + j, red.theta(j), -1.0);
-            b.push(-1.0 / sys.beta);
-        }
-        cones.push(SupportedConeT::NonnegativeConeT(2 * n));
-        offset += 2 * n;
-        // ((s + θ)/√2, (s − θ)/√2, c λ_i) ∈ SOC(3): 2 s θ ≥ c² λ_i², c² = 2 α² M_ij² / β
+        let mut bounds: Vec<(Vec<(usize, f64)>, f64)> =
+            (0..n).map(|i| (vec![(red.lambda(i), 1.0)], 0.0)).collect();
+        bounds.extend((0..n).map(|j| (vec![(red.theta(j), 1.0)], 1.0 / sys.beta)));
+        bld.nonneg(&bounds);
+        // 2 s θ ≥ c² λ_i², c² = 2 α² M_ij² / β
         for (k, &(i, j)) in red.s_pairs.iter().enumerate() {
             let c = sys.alpha * sys.m[(i, j)].abs() * (2.0 / sys.beta).sqrt();
-            add(offset, red.s(k), -1.0 / SQRT_2);
-            add(offset, red.theta(j), -1.0 / SQRT_2);
-            add(offset + 1, red.s(k), -1.0 / SQRT_2);
-            add(offset + 1, red.theta(j), 1.0 / SQRT_2);
-            add(offset + 2, red.lambda(i), -c);
-            b.extend([0.0, 0.0, 0.0]);
-            cones.push(SupportedConeT::SecondOrderConeT(3));
-            offset += 3;
+            bld.rotated(red.s(k), red.theta(j), red.lambda(i), c);
         }
-        let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
-        for ((r, c), v) in a {
-            rows.push(r);
-            cols.push(c);
-            vals.push(v);
-        }
-        let amat = CscMatrix::new_from_triplets(offset, nvar, rows, cols, vals);
+        let amat = bld.matrix(nvar);
         // tr P_0 / N + (Σλ + Σθ)/N (+ a small weight on s): bounded, homogeneous otherwise
         let mut c = vec![0.0; nvar];
         for p in 0..n {
@@ -327,7 +282,7 @@ mod solve {
         for k in 0..red.s_pairs.len() {
             c[red.s(k)] = 1.0 / (n * n) as f64;
         }
-        let solver = sdp::run(&c, &amat, &b, &cones, depth)?;
+        let solver = sdp::run(&c, &amat, &bld.b, &bld.cones, depth)?;
         let sol = &solver.solution;
         let xr = &sol.x;
         let p0 = DMatrix::from_fn(n, n, |a, b| xr[red.p0(a, b)]);

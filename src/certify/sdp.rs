@@ -55,6 +55,85 @@ impl Sink for TripletSink<'_> {
     }
 }
 
+/// A constraint system s = b − A x, s ∈ 𝒦, built cone by cone (the block certificates' reduced
+/// SDPs, whose cones are not [`CertProblem`] blocks). Entries on the same (row, column) add up.
+/// With `scale`, the solver works on x̂ with x_v = scale_v · x̂_v (columns beyond it: 1).
+pub(crate) struct ConeBuilder {
+    pub(crate) scale: Vec<f64>,
+    a: std::collections::BTreeMap<(usize, usize), f64>,
+    pub(crate) b: Vec<f64>,
+    pub(crate) cones: Vec<SupportedConeT<f64>>,
+}
+
+impl ConeBuilder {
+    pub(crate) fn new(scale: Vec<f64>) -> Self {
+        Self {
+            scale,
+            a: Default::default(),
+            b: Vec::new(),
+            cones: Vec::new(),
+        }
+    }
+    fn add(&mut self, row: usize, col: usize, v: f64) {
+        let v = v * self.scale.get(col).copied().unwrap_or(1.0);
+        *self.a.entry((row, col)).or_insert(0.0) += v;
+    }
+    /// sign · G(x) − I ∈ PSD(d), G given by its terms (p, q, var, coefficient) on the symmetric
+    /// entry {p, q}.
+    pub(crate) fn psd(&mut self, d: usize, sign: f64, terms: &[(usize, usize, usize, f64)]) {
+        let offset = self.b.len();
+        for &(p, q, v, c) in terms {
+            let (p, q) = (p.min(q), p.max(q));
+            let scale = if p == q {
+                1.0
+            } else {
+                std::f64::consts::SQRT_2
+            };
+            self.add(offset + svec_index(p, q), v, -sign * scale * c);
+        }
+        self.b.resize(offset + d * (d + 1) / 2, 0.0);
+        for p in 0..d {
+            self.b[offset + svec_index(p, p)] = -1.0;
+        }
+        self.cones.push(SupportedConeT::PSDTriangleConeT(d));
+    }
+    /// Σ coefficient · x ≥ rhs, one row per entry: one nonnegative cone.
+    pub(crate) fn nonneg(&mut self, rows: &[(Vec<(usize, f64)>, f64)]) {
+        for (lin, rhs) in rows {
+            let r = self.b.len();
+            for &(v, c) in lin {
+                self.add(r, v, -c);
+            }
+            // 0 − rhs: +0 for rhs = 0, as the hand-built constraints had
+            self.b.push(0.0 - rhs);
+        }
+        self.cones
+            .push(SupportedConeT::NonnegativeConeT(rows.len()));
+    }
+    /// 2 x_t x_d ≥ (c x_y)²: the rotated cone as ((x_t + x_d)/√2, (x_t − x_d)/√2, c x_y) ∈ SOC(3).
+    pub(crate) fn rotated(&mut self, t: usize, d: usize, y: usize, c: f64) {
+        let r = self.b.len();
+        let k = 1.0 / std::f64::consts::SQRT_2;
+        self.add(r, t, -k);
+        self.add(r, d, -k);
+        self.add(r + 1, t, -k);
+        self.add(r + 1, d, k);
+        self.add(r + 2, y, -c);
+        self.b.extend([0.0, 0.0, 0.0]);
+        self.cones.push(SupportedConeT::SecondOrderConeT(3));
+    }
+    /// A with `nvar` columns.
+    pub(crate) fn matrix(&self, nvar: usize) -> CscMatrix<f64> {
+        let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
+        for (&(r, c), &v) in &self.a {
+            rows.push(r);
+            cols.push(c);
+            vals.push(v);
+        }
+        CscMatrix::new_from_triplets(self.b.len(), nvar, rows, cols, vals)
+    }
+}
+
 /// What one SDP solve returned.
 #[derive(Debug, Clone)]
 pub struct SdpOutcome {

@@ -562,10 +562,6 @@ mod solve {
     use crate::certify::lmi::{LqSystem, Sink};
     use crate::certify::sdp::{self, SdpOutcome, SolveDepth};
     use crate::certify::{CertifyError, SolverStatus};
-    use clarabel::algebra::CscMatrix;
-    use clarabel::solver::SupportedConeT;
-    use std::collections::BTreeMap;
-    use std::f64::consts::SQRT_2;
 
     /// Collects a form's terms on (ε_x, e_x, w), dropping every term on u (or p), with w_i moved
     /// to 2N + i.
@@ -589,60 +585,6 @@ mod solve {
             if let (Some(a), Some(b)) = (map(p), map(q)) {
                 self.out.push((a, b, var, factors.iter().product()));
             }
-        }
-    }
-
-    /// The constraint matrix being built: s = b − A x.
-    struct Builder {
-        /// x_v = scale_v · x̂_v: the solver works on x̂ (θ_j in units of 1/λ_min(D̂_j)).
-        scale: Vec<f64>,
-        a: BTreeMap<(usize, usize), f64>,
-        b: Vec<f64>,
-        cones: Vec<SupportedConeT<f64>>,
-    }
-
-    impl Builder {
-        fn add(&mut self, row: usize, col: usize, v: f64) {
-            let v = v * self.scale.get(col).copied().unwrap_or(1.0);
-            *self.a.entry((row, col)).or_insert(0.0) += v;
-        }
-        /// sign · G(x) − I ∈ PSD(d), G given by its terms (p, q, var, coefficient).
-        fn psd(&mut self, d: usize, sign: f64, terms: &[(usize, usize, usize, f64)]) {
-            let offset = self.b.len();
-            for &(p, q, v, c) in terms {
-                let (p, q) = (p.min(q), p.max(q));
-                let scale = if p == q { 1.0 } else { SQRT_2 };
-                self.add(offset + sdp::svec_index(p, q), v, -sign * scale * c);
-            }
-            self.b.resize(offset + d * (d + 1) / 2, 0.0);
-            for p in 0..d {
-                self.b[offset + sdp::svec_index(p, p)] = -1.0;
-            }
-            self.cones.push(SupportedConeT::PSDTriangleConeT(d));
-        }
-        /// Σ coefficient · x ≥ rhs, one row per entry.
-        fn nonneg(&mut self, rows: &[(Vec<(usize, f64)>, f64)]) {
-            for (lin, rhs) in rows {
-                let r = self.b.len();
-                for &(v, c) in lin {
-                    self.add(r, v, -c);
-                }
-                self.b.push(-rhs);
-            }
-            self.cones
-                .push(SupportedConeT::NonnegativeConeT(rows.len()));
-        }
-        /// 2 x_t x_d ≥ (c x_y)² (a rotated second-order cone).
-        fn rotated(&mut self, t: usize, d: usize, y: usize, c: f64) {
-            let r = self.b.len();
-            let k = 1.0 / SQRT_2;
-            self.add(r, t, -k);
-            self.add(r, d, -k);
-            self.add(r + 1, t, -k);
-            self.add(r + 1, d, k);
-            self.add(r + 2, y, -c);
-            self.b.extend([0.0, 0.0, 0.0]);
-            self.cones.push(SupportedConeT::SecondOrderConeT(3));
         }
     }
 
@@ -676,12 +618,7 @@ mod solve {
                 None => return Ok(infeasible()),
             }
         }
-        let mut bld = Builder {
-            scale: vec![1.0; len],
-            a: BTreeMap::new(),
-            b: Vec::new(),
-            cones: Vec::new(),
-        };
+        let mut bld = sdp::ConeBuilder::new(vec![1.0; len]);
         let mut next = len;
         let mut cones = Vec::new();
         let mut linear = Vec::new();
@@ -765,14 +702,7 @@ mod solve {
             bld.rotated(s, th, v, c);
         }
         let nvar = next;
-        let rows = bld.b.len();
-        let (mut ri, mut ci, mut vi) = (Vec::new(), Vec::new(), Vec::new());
-        for ((r, c), v) in bld.a {
-            ri.push(r);
-            ci.push(c);
-            vi.push(v);
-        }
-        let amat = CscMatrix::new_from_triplets(rows, nvar, ri, ci, vi);
+        let amat = bld.matrix(nvar);
         let mut c = vec![0.0; nvar];
         for node in 0..=k {
             for a in 0..2 * n {
