@@ -27,6 +27,7 @@
 //! the SDP ([`solve`]) works on the flow forms Schur-complemented over every p_j.
 
 use crate::certify::lmi::{he_add, LqSystem, Sink};
+use crate::certify::verify::EvalSink;
 use nalgebra::DMatrix;
 
 /// Index layout: the argument ζ = (ε_x, e_x, u) of W, and w after it in the flow blocks.
@@ -433,29 +434,9 @@ impl BlockSampledLmi {
 
     /// D with Flow(γ + d) = Flow(γ) + d·D: 2·(W(·, s_node) in ζ) ⊕ 0 on w (float).
     pub fn gamma_slope(&self, sys: &LqSystem, node: usize, x: &[f64]) -> DMatrix<f64> {
-        let d = self.lay.flow_dim();
-        let mut sink = DenseSink {
-            m: DMatrix::zeros(d, d),
-            x,
-        };
+        let mut sink = EvalSink::new(x, self.lay.flow_dim(), sys.data_units);
         self.emit_w(sys, node, &mut sink);
-        sink.m * 2.0
-    }
-}
-
-/// Evaluates a form in floating point (no rounding bookkeeping: for estimates only).
-pub struct DenseSink<'a> {
-    pub m: DMatrix<f64>,
-    pub x: &'a [f64],
-}
-
-impl Sink for DenseSink<'_> {
-    fn add(&mut self, p: usize, q: usize, var: usize, factors: &[f64]) {
-        let v = self.x[var] * factors.iter().product::<f64>();
-        self.m[(p, q)] += v;
-        if p != q {
-            self.m[(q, p)] += v;
-        }
+        sink.finish().0 * 2.0
     }
 }
 
@@ -829,13 +810,10 @@ mod tests {
         let (sys, lmi, x) = setup();
         let (z, _) = state(sys.n);
         for node in 0..=K {
-            let mut sink = DenseSink {
-                m: DMatrix::zeros(lmi.lay.state_dim(), lmi.lay.state_dim()),
-                x: &x,
-            };
+            let mut sink = EvalSink::new(&x, lmi.lay.state_dim(), 2);
             lmi.emit_w(&sys, node, &mut sink);
             let want = w_direct(&sys, &lmi, &x, &z, lmi.s(node));
-            assert!((form(&sink.m, &z) - want).abs() <= 1e-11 * want.abs());
+            assert!((form(&sink.finish().0, &z) - want).abs() <= 1e-11 * want.abs());
         }
     }
 
@@ -862,12 +840,9 @@ mod tests {
         for seg in 0..K {
             let mut ends = Vec::new();
             for node in [seg, seg + 1] {
-                let mut sink = DenseSink {
-                    m: DMatrix::zeros(lay.flow_dim(), lay.flow_dim()),
-                    x: &x,
-                };
+                let mut sink = EvalSink::new(&x, lay.flow_dim(), 2);
                 lmi.emit_flow(&sys, seg, node, gamma, &mut sink);
-                ends.push(form(&sink.m, &zw));
+                ends.push(form(&sink.finish().0, &zw));
             }
             for frac in [0.25, 0.5, 0.75] {
                 let s = lmi.h * (seg as f64 + frac) / K as f64;
@@ -915,12 +890,9 @@ mod tests {
             plus[lay.ex(j)] = 0.0;
         }
         let want = w_direct(&sys, &lmi, &x, &z, H) - w_direct(&sys, &lmi, &x, &plus, 0.0);
-        let mut sink = DenseSink {
-            m: DMatrix::zeros(lay.state_dim(), lay.state_dim()),
-            x: &x,
-        };
+        let mut sink = EvalSink::new(&x, lay.state_dim(), 2);
         lmi.emit_jump(&sys, &mut sink);
-        let got = form(&sink.m, &at_p);
+        let got = form(&sink.finish().0, &at_p);
         assert!(
             (got - want).abs() <= 1e-10 * want.abs().max(1.0),
             "{got} against {want}"
