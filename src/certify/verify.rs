@@ -71,6 +71,8 @@ pub struct EvalSink<'a> {
     abs: Vec<f64>,
     terms: Vec<u32>,
     max_factors: usize,
+    /// Every term so far was a decision variable times the single factor 1.
+    only_values: bool,
 }
 
 impl<'a> EvalSink<'a> {
@@ -87,10 +89,13 @@ impl<'a> EvalSink<'a> {
             abs: vec![0.0; dim * dim],
             terms: vec![0; dim * dim],
             max_factors: 0,
+            only_values: true,
         }
     }
 
-    /// The computed symmetric matrix and ρ, a rigorous bound of ‖G_exact − G_computed‖₂.
+    /// The computed symmetric matrix and ρ, a rigorous bound of ‖G_exact − G_computed‖₂: 0 when
+    /// every entry is at most one decision variable times 1 (a Lyapunov matrix whose entries are
+    /// the certificate itself: nothing was rounded).
     pub fn finish(self) -> (DMatrix<f64>, f64) {
         let d = self.dim;
         let mut m = DMatrix::zeros(d, d);
@@ -113,16 +118,12 @@ impl<'a> EvalSink<'a> {
                 }
             }
         }
+        if self.only_values && self.terms.iter().all(|&t| t <= 1) {
+            return (m, 0.0);
+        }
         // the Frobenius norm is summed in floating point too: the factor is derived for the
         // number of summands at hand (sqrt_sum_factor)
         (m, frob2.sqrt() * sqrt_sum_factor(summands))
-    }
-
-    /// Like [`EvalSink::finish`] for a block whose every entry is a single decision variable
-    /// times 1 (a Lyapunov matrix): the computed matrix is exact, ρ = 0.
-    pub fn finish_exact(self) -> DMatrix<f64> {
-        debug_assert!(self.terms.iter().all(|&t| t <= 1));
-        self.finish().0
     }
 }
 
@@ -138,6 +139,7 @@ impl Sink for EvalSink<'_> {
         self.terms[k] += 1;
         // the variable is one more factor
         self.max_factors = self.max_factors.max(factors.len() + 1);
+        self.only_values &= factors == [1.0];
     }
 }
 

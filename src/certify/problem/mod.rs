@@ -428,8 +428,9 @@ impl CertProblem {
         }
     }
 
-    /// G_b at `values` in binary64 with ρ ≥ ‖G_exact − G_computed‖₂ (0 for a Lyapunov block,
-    /// whose entries are the values themselves).
+    /// G_b at `values` in binary64 with ρ ≥ ‖G_exact − G_computed‖₂ (0 for a Lyapunov block
+    /// whose entries are the values themselves, [`verify::EvalSink::finish`]; not for the
+    /// periodic block certificate's W, formed from the shapes and the data).
     pub fn block_with_rounding(
         &self,
         spec: &BlockSpec,
@@ -438,14 +439,7 @@ impl CertProblem {
     ) -> (DMatrix<f64>, f64) {
         let mut sink = verify::EvalSink::new(values, spec.dim, self.sys.data_units);
         self.emit(spec.id, gamma, &mut sink);
-        // the block certificate's W is formed from products with the shapes and the data
-        let exact =
-            spec.role == BlockRole::Lyapunov && !matches!(self.lmi, LmiKind::SampledBlock(_));
-        let (g, rho) = if exact {
-            (sink.finish_exact(), 0.0)
-        } else {
-            sink.finish()
-        };
+        let (g, rho) = sink.finish();
         // negation is exact
         (if spec.negate { -g } else { g }, rho)
     }
