@@ -257,27 +257,19 @@ fn block_structure_in_event_mode_is_refused() {
         "{err}"
     );
     assert!(out.stdout.is_empty());
-    assert_eq!(
-        WStructure::Auto.resolve(20, CertifyMode::Event),
-        WStructure::Star,
-        "auto in event mode"
-    );
-    assert_eq!(
-        WStructure::Auto.resolve(11, CertifyMode::Continuous),
-        WStructure::Star
-    );
-    assert_eq!(
-        WStructure::Auto.resolve(12, CertifyMode::Continuous),
-        WStructure::Block
-    );
-    assert_eq!(
-        WStructure::Auto.resolve(7, CertifyMode::Periodic),
-        WStructure::Star
-    );
-    assert_eq!(
-        WStructure::Auto.resolve(8, CertifyMode::Periodic),
-        WStructure::Block
-    );
+    for (n, mode, want) in [
+        (20, CertifyMode::Event, WStructure::Star),
+        (11, CertifyMode::Continuous, WStructure::Star),
+        (12, CertifyMode::Continuous, WStructure::Block),
+        (7, CertifyMode::Periodic, WStructure::Star),
+        (8, CertifyMode::Periodic, WStructure::Block),
+    ] {
+        assert_eq!(
+            WStructure::Auto.resolve(n, mode),
+            want,
+            "{n} players, {mode:?}"
+        );
+    }
 }
 
 /// The evidence summary ("proved W >= m I" / "W > 0 NOT proved", the same for −Φ) says of each

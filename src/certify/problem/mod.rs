@@ -204,7 +204,7 @@ impl CertProblem {
     }
 
     /// The block certificate of the periodic law (§10) at check period `h` with `segments`
-    /// clock segments (a power of two). When some held consensus map G_j = I − βhH_j does not
+    /// clock segments. When some held consensus map G_j = I − βhH_j does not
     /// contract there are no shapes: every solve is then infeasible and nothing verifies.
     pub fn sampled_block(
         sys: LqSystem,
@@ -304,13 +304,7 @@ impl CertProblem {
                     }
                 }
             }
-            LmiKind::SampledBlock(b) => {
-                for node in 0..b.nodes() {
-                    for a in 0..2 * b.lay.n {
-                        c[b.p(node, a, a)] = 1.0 / (2 * b.lay.n) as f64;
-                    }
-                }
-            }
+            LmiKind::SampledBlock(b) => c = b.objective(),
         }
         for k in self.nonnegative() {
             c[k] = 1.0 / self.sys.n as f64;
@@ -494,10 +488,9 @@ impl CertProblem {
         let mut ub = f64::INFINITY;
         for &k in slopes {
             let slope = DVector::from_element(n, k);
-            let r = match &self.lmi {
-                LmiKind::Continuous { .. } => super::linear::linear_rate(&self.sys, &slope),
-                LmiKind::Sampled(s) => sampled::periodic_rate(&self.sys, &slope, s.h),
-                LmiKind::SampledBlock(b) => sampled::periodic_rate(&self.sys, &slope, b.h),
+            let r = match self.check_period() {
+                None => super::linear::linear_rate(&self.sys, &slope),
+                Some(h) => sampled::periodic_rate(&self.sys, &slope, h),
             };
             match r {
                 Some(r) if r.is_finite() => ub = ub.min(r),

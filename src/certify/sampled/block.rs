@@ -150,6 +150,22 @@ impl BlockSampledLmi {
         self.clock(node) * (1.0 - JUMP_SHARE)
     }
 
+    /// The SDP's objective on the certificate vector: the traces of the P_X(s_k) over 2N(K + 1)
+    /// and θ, λ over N (the LMI is homogeneous; this keeps the point bounded).
+    pub fn objective(&self) -> Vec<f64> {
+        let n = self.lay.n;
+        let mut c = vec![0.0; self.len()];
+        for node in 0..self.nodes() {
+            for a in 0..2 * n {
+                c[self.p(node, a, a)] = 1.0 / (2 * n * self.nodes()) as f64;
+            }
+        }
+        for v in self.nonnegative() {
+            c[v] = 1.0 / n as f64;
+        }
+        c
+    }
+
     /// P_X at `node` from a certificate vector.
     pub fn p_matrix(&self, node: usize, x: &[f64]) -> DMatrix<f64> {
         let d = 2 * self.lay.n;
@@ -684,18 +700,8 @@ mod solve {
         }
         let nvar = next;
         let amat = bld.matrix(nvar);
-        let mut c = vec![0.0; nvar];
-        for node in 0..=k {
-            for a in 0..2 * n {
-                c[lmi.p(node, a, a)] = 1.0 / (2 * n * (k + 1)) as f64;
-            }
-        }
-        for v in lmi.nonnegative() {
-            c[v] = 1.0 / n as f64;
-        }
-        for v in c.iter_mut().skip(len) {
-            *v = 1.0 / (n * n) as f64;
-        }
+        let mut c = lmi.objective();
+        c.resize(nvar, 1.0 / (n * n) as f64);
         for (v, s) in c.iter_mut().zip(&bld.scale) {
             *v *= s;
         }
