@@ -503,10 +503,10 @@ impl CertProblem {
         ub
     }
 
-    /// c with ‖z(t)‖² ≤ c · W(t)/λ_min(W) · λ_max(W(0))/W(0) … the factor the envelope
-    /// √(c λ_max / λ_min) needs beyond the Lyapunov matrices: 1 when W acts on z (or on ξ ⊇ z);
-    /// for the block certificate, whose W acts on ζ = (ε_x, e_x, u), the gains z ↔ ζ
-    /// ([`BlockSampledLmi::envelope_gain`]).
+    /// The factor c of the envelope ‖z(t)‖ ≤ √(c λ_max(W(0)) / λ_min(W)) ‖z(0)‖ e^{−γt}
+    /// beyond the Lyapunov matrices: 1 when W acts on z (or on ξ ⊇ z); for the block
+    /// certificate, whose W acts on ζ = (ε_x, e_x, u), the product of the gains z → ζ at t = 0⁺
+    /// and ζ → z after it ([`BlockSampledLmi::envelope_gain`]).
     pub fn envelope_gain(&self) -> f64 {
         match &self.lmi {
             LmiKind::SampledBlock(b) => b.envelope_gain(&self.sys),
