@@ -1,5 +1,5 @@
-//! A block certificate of the periodic law as run (proofs/certify.md §10, issue #14; a library
-//! experiment, not wired into `certify` yet): the SDP keeps PSD cones of size 2N and 3N only,
+//! A block certificate of the periodic law as run (proofs/certify.md §10, issue #14;
+//! `--structure block --mode periodic`): the SDP keeps PSD cones of size 2N and 3N only,
 //! instead of the cliques of size 4N + 1 of the star LMI over ξ = (z, e) (§8.5).
 //!
 //! **Coordinates.** Under the periodic law every player broadcasts at every check, so on
@@ -78,13 +78,57 @@ pub struct BlockSampledLmi {
 }
 
 /// svec position of (a, b) in an upper triangle.
-fn tri(a: usize, b: usize) -> usize {
+pub(super) fn tri(a: usize, b: usize) -> usize {
     let (a, b) = (a.min(b), a.max(b));
     b * (b + 1) / 2 + a
 }
 
 /// A linear form's terms: (position, factors).
-type Terms = Vec<(usize, Vec<f64>)>;
+pub(super) type Terms = Vec<(usize, Vec<f64>)>;
+
+/// Where a block certificate keeps P_X(s) = P_X on X = (ε_x, e_x) (indices 0..2N of its state)
+/// and w in its flow blocks.
+pub(super) struct ClockX<'a> {
+    pub n: usize,
+    /// K.
+    pub segments: usize,
+    pub h: f64,
+    /// Position of P_X(s_node)_ab.
+    pub p: &'a dyn Fn(usize, usize, usize) -> usize,
+    /// Index of w_i.
+    pub w: &'a dyn Fn(usize) -> usize,
+}
+
+/// The flow of X = (ε_x, e_x) on `segment` at `node`: Xᵀ Ṗ_X X + 2 Xᵀ P_X Ẋ + 2γ Xᵀ P_X X,
+/// Ẋ = (−ε_x + w, ε_x − w) (both block certificates: ė_x = −ẋ since x̂ is held).
+pub(super) fn emit_x_flow(
+    c: &ClockX,
+    segment: usize,
+    node: usize,
+    gamma: f64,
+    sink: &mut dyn Sink,
+) {
+    let n = c.n;
+    let rate = c.segments as f64 / c.h;
+    for b in 0..2 * n {
+        for a in 0..=b {
+            sink.add(a, b, (c.p)(segment + 1, a, b), &[rate]);
+            sink.add(a, b, (c.p)(segment, a, b), &[-rate]);
+            if gamma != 0.0 {
+                sink.add(a, b, (c.p)(node, a, b), &[2.0, gamma]);
+            }
+        }
+    }
+    for r in 0..2 * n {
+        let i = r % n;
+        let sign = if r < n { 1.0 } else { -1.0 };
+        for (col, k) in [(i, -sign), ((c.w)(i), sign)] {
+            for q in 0..2 * n {
+                he_add(sink, q, col, (c.p)(node, q, r), &[k]);
+            }
+        }
+    }
+}
 
 impl BlockSampledLmi {
     /// With no shapes when some held consensus map G_j = I − βhH_j does not contract (then
@@ -256,30 +300,17 @@ impl BlockSampledLmi {
         }
     }
 
-    /// The flow of X = (ε_x, e_x) on `segment` at `node`: Xᵀ Ṗ_X X + 2 Xᵀ P_X Ẋ + 2γ Xᵀ P_X X,
-    /// Ẋ = (−ε_x + w, ε_x − w).
+    /// The flow of X = (ε_x, e_x) on `segment` at `node` ([`emit_x_flow`]).
     pub fn emit_x_flow(&self, segment: usize, node: usize, gamma: f64, sink: &mut dyn Sink) {
         let lay = self.lay;
-        let n = lay.n;
-        let rate = self.segments as f64 / self.h;
-        for b in 0..2 * n {
-            for a in 0..=b {
-                sink.add(a, b, self.p(segment + 1, a, b), &[rate]);
-                sink.add(a, b, self.p(segment, a, b), &[-rate]);
-                if gamma != 0.0 {
-                    sink.add(a, b, self.p(node, a, b), &[2.0, gamma]);
-                }
-            }
-        }
-        for r in 0..2 * n {
-            let i = r % n;
-            let sign = if r < n { 1.0 } else { -1.0 };
-            for (col, c) in [(lay.eps(i), -sign), (lay.w(i), sign)] {
-                for p in 0..2 * n {
-                    he_add(sink, p, col, self.p(node, p, r), &[c]);
-                }
-            }
-        }
+        let clock = ClockX {
+            n: lay.n,
+            segments: self.segments,
+            h: self.h,
+            p: &|node, a, b| self.p(node, a, b),
+            w: &|i| lay.w(i),
+        };
+        emit_x_flow(&clock, segment, node, gamma, sink);
     }
 
     /// The flow form on `segment` at its node `node` (segment or segment + 1), in (ζ, w):
