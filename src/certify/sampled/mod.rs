@@ -34,6 +34,7 @@ use super::lmi::{EventData, FreeEntries, WStructure};
 use nalgebra::DMatrix;
 
 pub mod block;
+pub mod block_event;
 mod blocks;
 mod periodic;
 
