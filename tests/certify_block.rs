@@ -234,10 +234,11 @@ fn twenty_players_are_certified_by_the_block_certificate() {
     assert_eq!(r.exit_code(), 0);
 }
 
-/// The block certificate covers the continuous and periodic modes: asked for event mode,
-/// `certify` says so in one line and exits 2; `auto` there is the star LMI.
+/// `--structure block` covers every mode (§9, §10, §11 of proofs/certify.md): in event mode on
+/// the example (β = 1.5, where the block certificates are weak) it runs, says NOT VERIFIED and
+/// names the star LMI, exit 1; `auto` picks it from `WStructure::block_from(mode)` players on.
 #[test]
-fn block_structure_in_event_mode_is_refused() {
+fn block_structure_in_every_mode_and_where_auto_picks_it() {
     let out = Command::new(env!("CARGO_BIN_EXE_nse-check"))
         .args([
             "certify",
@@ -246,19 +247,17 @@ fn block_structure_in_event_mode_is_refused() {
             "block",
             "--mode",
             "event",
+            "--no-period-search",
         ])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(
-        err.contains("--structure block") && err.contains("continuous"),
-        "{err}"
-    );
-    assert!(out.stdout.is_empty());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("NOT VERIFIED (event mode)"), "{text}");
+    assert!(text.contains("--structure star"), "{text}");
     for (n, mode, want) in [
-        (20, CertifyMode::Event, WStructure::Star),
+        (9, CertifyMode::Event, WStructure::Star),
+        (10, CertifyMode::Event, WStructure::Block),
         (11, CertifyMode::Continuous, WStructure::Star),
         (12, CertifyMode::Continuous, WStructure::Block),
         (7, CertifyMode::Periodic, WStructure::Star),

@@ -18,6 +18,10 @@ fn small_game(check_period: f64, trigger: &str) -> Problem {
 }
 
 fn small_game_with(check_period: f64, trigger: &str, beta: f64) -> Problem {
+    small_game_sigma(check_period, trigger, beta, 0.01)
+}
+
+fn small_game_sigma(check_period: f64, trigger: &str, beta: f64, sigma: f64) -> Problem {
     let m = [[2.0, 0.5, 0.3], [0.4, 1.8, -0.2], [0.3, 0.2, 1.6]];
     let x_star = [3.0, 5.0, 7.0];
     let b: Vec<String> = (0..3)
@@ -34,7 +38,7 @@ fn small_game_with(check_period: f64, trigger: &str, beta: f64) -> Problem {
     let text = format!(
         "[game]\nlower = 0.0\nupper = 10.0\n[game.cost]\nmodel = \"linear_quadratic\"\nmatrix = [{}]\noffset = [{}]\n\
          [graph]\nedges = [[1, 2], [2, 3], [3, 1], [1, 3]]\n\
-         [algorithm]\nalpha = 0.2\nbeta = {beta:?}\nsigma = 0.01\neta = 10.0\nkappa = 1.075\nc = 1.0\na = 0.05\n\
+         [algorithm]\nalpha = 0.2\nbeta = {beta:?}\nsigma = {sigma:?}\neta = 10.0\nkappa = 1.075\nc = 1.0\na = 0.05\n\
          [algorithm.periodic]\nperiod = {check_period}\n\
          [simulation]\nx0 = [10.0, 0.0, 1.0]\nhorizon = {horizon:?}\nstep = {step:?}\ncheck_period = {check_period:?}\nruns = 1\nseed = 1\ntrigger = \"{trigger}\"\n",
         rows.join(", "),
@@ -314,6 +318,84 @@ fn block_certificate_of_the_periodic_law_holds_along_simulations() {
         cp_max.envelope_gain(),
         beta,
     );
+}
+
+/// The block certificate of the event law (proofs/certify.md §11, `--structure block --mode
+/// event`) on the small game at β = 10, h = 0.004 and σ_i = 10⁻⁴: verified, below the periodic
+/// loops' bound, and the simulator's event laws (`stochastic`, `static`, checked every h) stay
+/// under its envelope ‖z(t)‖² ≤ c (λ_max(W(0)) ‖z(0)‖² + ζ_h Σ δ_i(0)) / λ_min(W) · e^{−2γt} at
+/// every check while they stay silent at some checks (so the S-procedure's case is exercised).
+#[test]
+fn block_certificate_of_the_event_law_holds_along_simulations() {
+    use nse_check::sim::{self, OwnEstimate};
+    let (beta, h, sigma) = (10.0, 0.004, 1e-4);
+    let p = small_game_sigma(h, "stochastic", beta, sigma);
+    let r = certify(
+        &p,
+        &CertifyOptions {
+            mode: CertifyMode::Event,
+            structure: WStructure::Block,
+            bisection_steps: 4,
+            period_search: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(r.structure, WStructure::Block);
+    assert!(r.verified, "{:?}", r.rate_result.evidence);
+    let rate = r.rate.unwrap();
+    assert!(rate > 0.0 && rate <= r.rate_result.rate_upper_bound * (1.0 + 1e-9));
+    let ev = r.rate_result.evidence.clone().unwrap();
+    assert!(ev.verified && ev.check_period == Some(h));
+    assert!(ev.blocks.iter().all(|b| b.verified));
+    let cp = CertProblem::sampled_block_event(system(&p), h, 1, vec![sigma; 3], 10.0, k_delta(3));
+    let zeta = cp.zeta_at(ev.tau_k_max, rate).unwrap();
+    assert!(zeta > 0.0);
+    let delta_sum0 = 3.0 * p.algorithm.delta0;
+    for trigger in ["stochastic", "static"] {
+        let p = small_game_sigma(h, trigger, beta, sigma);
+        let x_star = DVector::from_vec(vec![3.0, 5.0, 7.0]);
+        let theorems = nse_check::audit::theorems(&p).unwrap();
+        let kind = p.simulation.as_ref().unwrap().trigger;
+        let setup = sim::setup(&p, &x_star, &theorems, OwnEstimate::Ode, kind, true).unwrap();
+        let mut law = sim::trigger::law_for(kind, &p.algorithm, 3);
+        let record = sim::dynamics::Record {
+            events: false,
+            trajectory: true,
+        };
+        let out = sim::dynamics::run(&setup, law.as_mut(), &mut sim::run_rng(1, 0), record);
+        assert!(out.failure.is_none());
+        let last = out.times.len() - 1;
+        let checks = (out.times[last] / h).round() as u64;
+        let sent = out.cumulative_broadcasts[last];
+        assert!(sent < 3 * checks, "{trigger}: silent at no check");
+        let traj = out.trajectory.unwrap();
+        let (xs, ys) = (&traj.x, &traj.y);
+        let z = |k: usize| -> f64 {
+            let mut e: f64 = 0.0;
+            for i in 0..3 {
+                e += (xs[k][i] - x_star[i]).powi(2);
+                for j in 0..3 {
+                    e += (ys[k][i * 3 + j] - x_star[j]).powi(2);
+                }
+            }
+            e.sqrt()
+        };
+        let z0 = z(0);
+        let v0 = cp.envelope_gain() * (ev.lambda_max_w_bound * z0 * z0 + zeta * delta_sum0);
+        let mut worst: f64 = 0.0;
+        for (k, &t) in traj.times.iter().enumerate() {
+            let bound = (v0 / ev.w_margin_proved).sqrt() * (-rate * t).exp() * (1.0 + 1e-6);
+            assert!(z(k) <= bound, "{trigger}: ‖z({t})‖ = {} > {bound}", z(k));
+            worst = worst.max(z(k) / bound);
+        }
+        eprintln!(
+            "{trigger}: rate {rate}, broadcasts {sent} of {}, max ‖z‖/bound {worst}",
+            3 * checks
+        );
+        let end = traj.times.len() - 1;
+        assert!(z(end) < 1e-2 * z0, "{trigger}: ‖z(T)‖ = {}", z(end));
+    }
 }
 
 fn simulate_under_envelope(

@@ -399,12 +399,6 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
     let cp = cert_problem(
         problem, &m, alg.alpha, alg.beta, mode, 1.0, structure, h, segments,
     );
-    if structure == WStructure::Block && mode == CertifyMode::Event {
-        return Err(Error::Unsupported(
-            "--structure block covers --mode continuous and periodic so far (not event); use star"
-                .into(),
-        ));
-    }
     if structure == WStructure::Full && n > 5 {
         return Err(Error::Unsupported(format!(
             "--structure full builds a dense LMI of size {}; use star for N = {n} > 5",

@@ -354,7 +354,9 @@ mod tests {
     fn vars(cp: &CertProblem) -> &Variables {
         match &cp.lmi {
             LmiKind::Continuous { vars, .. } => vars,
-            LmiKind::Sampled(_) | LmiKind::SampledBlock(_) => unreachable!(),
+            LmiKind::Sampled(_) | LmiKind::SampledBlock(_) | LmiKind::SampledBlockEvent(_) => {
+                unreachable!()
+            }
         }
     }
 

@@ -379,6 +379,9 @@ pub fn cert_problem(
             k_delta(problem),
             segments,
         ),
+        CertifyMode::Event if structure == WStructure::Block => {
+            CertProblem::sampled_block_event(sys, h, segments, sigma(), alg.eta, k_delta(problem))
+        }
         CertifyMode::Event => CertProblem::sampled_with_segments(
             sys,
             structure,
@@ -410,9 +413,8 @@ pub fn workload(
             WStructure::Star => CertifyStructure::Star,
             WStructure::Full => CertifyStructure::Full,
             WStructure::Block => CertifyStructure::Block,
-            // event mode never resolves to block; its hint names periodic mode from there on
             WStructure::Auto => CertifyStructure::Auto {
-                block_from: WStructure::block_from(mode).unwrap_or(WStructure::BLOCK_FROM_PERIODIC),
+                block_from: WStructure::block_from(mode).unwrap_or(usize::MAX),
             },
         },
         clock_segments: clock_segments.unwrap_or(1),

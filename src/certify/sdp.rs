@@ -229,6 +229,9 @@ pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutco
     if let super::LmiKind::SampledBlock(b) = &cp.lmi {
         return super::sampled::block::solve(&cp.sys, b, gamma, depth);
     }
+    if let super::LmiKind::SampledBlockEvent(b) = &cp.lmi {
+        return super::sampled::block_event::solve(&cp.sys, b, gamma, depth);
+    }
     if cp.structure() == WStructure::Block {
         return super::block::solve(cp, gamma, depth);
     }

@@ -223,9 +223,7 @@ impl CertifyWork {
         };
         let k = self.clock_segments.max(1) as f64;
         let structure = match self.structure {
-            CertifyStructure::Auto { block_from }
-                if self.mode != CertifyLoop::Event && n >= block_from as f64 =>
-            {
+            CertifyStructure::Auto { block_from } if n >= block_from as f64 => {
                 CertifyStructure::Block
             }
             CertifyStructure::Auto { .. } => CertifyStructure::Star,
@@ -235,6 +233,13 @@ impl CertifyWork {
         match (self.mode, structure) {
             // one 2N cone and one N cone (the second-order cones are small)
             (CertifyLoop::Continuous, CertifyStructure::Block) => cone(2.0 * n) + cone(n),
+            // event (§11): 2K flow cones of 3N, the jump's hub (3N) and N block cones (3N + 2),
+            // K + 1 nodes of 2N
+            (CertifyLoop::Event, CertifyStructure::Block) => {
+                (2.0 * k + 1.0) * cone(3.0 * n)
+                    + n * cone(3.0 * n + 2.0)
+                    + (k + 1.0) * cone(2.0 * n)
+            }
             // periodic (§10): 2K flow cones of 3N, the jump and K + 1 nodes of 2N
             (_, CertifyStructure::Block) => 2.0 * k * cone(3.0 * n) + (k + 2.0) * cone(2.0 * n),
             // the decay LMI (z, w) and W ≻ 0
@@ -557,13 +562,26 @@ mod tests {
         let block = certify(CertifyLoop::Continuous, auto);
         assert!(2.0 * block.solver_lower_bound(20) < 127e6);
         assert!(2.0 * block.solver_lower_bound(30) < 522e6);
-        // auto is the star LMI below 12 players and in the sampled modes
+        // auto is the star LMI below `block_from` players and the block certificate from there
         assert_eq!(block.solver_lower_bound(10), star.solver_lower_bound(10));
         let event = certify(CertifyLoop::Event, auto);
+        let event_star = certify(CertifyLoop::Event, CertifyStructure::Star);
+        let event_block = certify(CertifyLoop::Event, CertifyStructure::Block);
+        assert_eq!(
+            event.solver_lower_bound(10),
+            event_star.solver_lower_bound(10)
+        );
         assert_eq!(
             event.solver_lower_bound(30),
-            certify(CertifyLoop::Event, CertifyStructure::Star).solver_lower_bound(30)
+            event_block.solver_lower_bound(30)
         );
+        // the event block certificate's cones (3N + 2 per block) are smaller than the star's
+        // cliques (4N + 1, 4N + 2) and more than the periodic block certificate's
+        let periodic_block = certify(CertifyLoop::Periodic, CertifyStructure::Block);
+        assert!(event_block.solver_lower_bound(30) < 0.25 * event_star.solver_lower_bound(30));
+        // measured: N = 10, h = 0.005, `--structure block --mode event`, 350 MB peak in all
+        assert!(2.0 * event_block.solver_lower_bound(10) < 350e6);
+        assert!(event_block.solver_lower_bound(30) > periodic_block.solver_lower_bound(30));
         // more clock segments, more cones
         let two = CertifyWork {
             clock_segments: 2,
@@ -576,7 +594,7 @@ mod tests {
     fn certify_in_event_mode_at_thirty_players_is_refused_before_it_starts() {
         let (sizes, limits) = sizes_and_limits(30, 20_000, true, 12 << 30);
         let auto = CertifyStructure::Auto { block_from: 12 };
-        let work = Workload::Certify(certify(CertifyLoop::Event, auto));
+        let work = Workload::Certify(certify(CertifyLoop::Event, CertifyStructure::Star));
         let err = check(&sizes, &work, &limits).unwrap_err();
         assert!(
             err.contains("Clarabel") && err.contains("--max-memory"),

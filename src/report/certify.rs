@@ -51,13 +51,26 @@ pub fn render_certify(r: &CertifyReport) -> String {
                     out,
                     "  note: the block certificate (W fixed up to P_0 and one scale per block) is weaker than the star LMI, most where beta is small against alpha; --structure star may certify this, at minutes and gigabytes from N = 12 on (proofs/certify.md §9, §10)"
                 );
+                if r.mode == crate::certify::CertifyMode::Event {
+                    let _ = writeln!(
+                        out,
+                        "  note: in event mode the block certificate holds only for small sigma_i (about 1e-4 on the cases measured; see the largest certified scale below); --structure star certifies larger sigma_i, at ten minutes and gigabytes from N = 10 on (proofs/certify.md §11)"
+                    );
+                }
             }
         }
     }
     let _ = writeln!(out, "  covers: {}", r.covers);
     if let Some(k) = r.clock_segments {
         let plural = if k == 1 { "" } else { "s" };
-        if r.structure == crate::certify::lmi::WStructure::Block {
+        if r.structure == crate::certify::lmi::WStructure::Block
+            && r.mode == crate::certify::CertifyMode::Event
+        {
+            let _ = writeln!(
+                out,
+                "  Lyapunov function W(zeta, s) = X' P_X(s) X + sum_j theta_j p_j' S_j(s) p_j + sum_j phi_j (1 - s/(2h)) |u_j|^2, zeta = (x - x*, e_x, p, u), X = (x - x*, e_x), u_j the held consensus inputs, p_j = ybar_j - beta (h - s) H_j u_j the predicted estimates, S_j Stein shapes of G_j = I - beta h H_j, P_X(s) linear on {k} clock segment{plural} of [0, h], S-procedure for the trigger at the checks (proofs/certify.md §11); C includes the gains between z and zeta"
+            );
+        } else if r.structure == crate::certify::lmi::WStructure::Block {
             let _ = writeln!(
                 out,
                 "  Lyapunov function W(zeta, s) = X' P_X(s) X + sum_j theta_j p_j' S_j(s) p_j, zeta = (x - x*, e_x, held consensus inputs u), X = (x - x*, e_x), p_j = G_j u_j + 1 e_x,j the predicted estimates, S_j Stein shapes of G_j = I - beta h H_j, P_X(s) linear on {k} clock segment{plural} of [0, h] (proofs/certify.md §10); C includes the gains between z and zeta"

@@ -69,18 +69,24 @@ impl WStructure {
     /// 4.8 GB against 16 s and 0.2 GB (proofs/certify.md §10).
     pub const BLOCK_FROM_PERIODIC: usize = 8;
 
-    /// The player count from which `Auto` is `Block` in `mode` (`None`: never, event mode).
+    /// From this many players on, `Auto` is `Block` in event mode: at N = 10 (β = 10,
+    /// h = 0.005) the block certificate of the event law took 54 s and 0.35 GB for rate 0.0335
+    /// with σ_i = 10⁻⁴/d_i, where the star LMI over ξ = (z, e) takes 10 to 16 minutes; the block
+    /// one certifies far smaller σ_i (proofs/certify.md §11), which the report says.
+    pub const BLOCK_FROM_EVENT: usize = 10;
+
+    /// The player count from which `Auto` is `Block` in `mode`.
     pub fn block_from(mode: super::CertifyMode) -> Option<usize> {
         match mode {
             super::CertifyMode::Continuous => Some(Self::BLOCK_FROM),
             super::CertifyMode::Periodic => Some(Self::BLOCK_FROM_PERIODIC),
-            super::CertifyMode::Event => None,
+            super::CertifyMode::Event => Some(Self::BLOCK_FROM_EVENT),
         }
     }
 
-    /// `Auto` made concrete: `Block` in the modes it covers (continuous, and the periodic law,
-    /// proofs/certify.md §10) from [`WStructure::block_from`] players on, else `Star`; every
-    /// other structure is kept.
+    /// `Auto` made concrete: `Block` from [`WStructure::block_from`] players on (continuous
+    /// mode §9, the periodic law §10, the event law §11 of proofs/certify.md), else `Star`;
+    /// every other structure is kept.
     pub fn resolve(self, n: usize, mode: super::CertifyMode) -> Self {
         match (self, Self::block_from(mode)) {
             (WStructure::Auto, Some(from)) if n >= from => WStructure::Block,

@@ -17,6 +17,7 @@ use super::lmi::{
     build_phi_with, EventData, Layout, LqSystem, ProjectionModel, Sink, Var, Variables, WStructure,
 };
 use super::sampled::block::BlockSampledLmi;
+use super::sampled::block_event::BlockEventLmi;
 use super::sampled::{self, SampledLaw, SampledLmi};
 use super::verify;
 use nalgebra::{DMatrix, DVector};
@@ -37,6 +38,9 @@ pub enum LmiKind {
     /// proofs/certify.md §10: the periodic law with checks every h, W fixed up to P_X(s) and
     /// θ_j in the predicted estimates (`--structure block --mode periodic`).
     SampledBlock(BlockSampledLmi),
+    /// proofs/certify.md §11: the event law with checks every h, W fixed up to P_X(s), θ_j and
+    /// φ_j in the predicted estimates and the held inputs (`--structure block --mode event`).
+    SampledBlockEvent(BlockEventLmi),
 }
 
 /// What a block proves.
@@ -223,12 +227,33 @@ impl CertProblem {
         }
     }
 
+    /// The block certificate of the event law (§11) at check period `h` with `segments` clock
+    /// segments and thresholds `sigma`. Without shapes (some G_j = I − βhH_j does not
+    /// contract) every solve is infeasible and nothing verifies.
+    pub fn sampled_block_event(
+        sys: LqSystem,
+        h: f64,
+        segments: usize,
+        sigma: Vec<f64>,
+        eta: f64,
+        k_delta: Vec<f64>,
+    ) -> Self {
+        let lmi = BlockEventLmi::new(&sys, h, segments, sigma);
+        Self {
+            lmi: LmiKind::SampledBlockEvent(lmi),
+            sys,
+            eta,
+            k_delta,
+            projection: ProjectionModel::Sector,
+        }
+    }
+
     /// The pattern of the Lyapunov matrix.
     pub fn structure(&self) -> WStructure {
         match &self.lmi {
             LmiKind::Continuous { vars, .. } => vars.structure,
             LmiKind::Sampled(s) => s.structure,
-            LmiKind::SampledBlock(_) => WStructure::Block,
+            LmiKind::SampledBlock(_) | LmiKind::SampledBlockEvent(_) => WStructure::Block,
         }
     }
 
@@ -237,6 +262,7 @@ impl CertProblem {
         match &self.lmi {
             LmiKind::Sampled(s) => Some(s.h),
             LmiKind::SampledBlock(b) => Some(b.h),
+            LmiKind::SampledBlockEvent(b) => Some(b.h),
             LmiKind::Continuous { .. } => None,
         }
     }
@@ -247,6 +273,7 @@ impl CertProblem {
             LmiKind::Continuous { event, .. } => event.is_some(),
             LmiKind::Sampled(s) => s.law.is_event(),
             LmiKind::SampledBlock(_) => false,
+            LmiKind::SampledBlockEvent(_) => true,
         }
     }
 
@@ -256,6 +283,7 @@ impl CertProblem {
             LmiKind::Continuous { vars, .. } => vars.nz,
             LmiKind::Sampled(s) => s.vars.lay.xi_dim(),
             LmiKind::SampledBlock(b) => b.lay.state_dim(),
+            LmiKind::SampledBlockEvent(b) => b.lay.state_dim(),
         }
     }
 
@@ -270,6 +298,7 @@ impl CertProblem {
             LmiKind::Continuous { vars, .. } => vars.len(),
             LmiKind::Sampled(s) => s.vars.len(),
             LmiKind::SampledBlock(b) => b.len(),
+            LmiKind::SampledBlockEvent(b) => b.len(),
         }
     }
 
@@ -279,6 +308,7 @@ impl CertProblem {
             LmiKind::Continuous { vars, .. } => vars.w_pairs.len()..vars.len(),
             LmiKind::Sampled(s) => s.vars.nonnegative(),
             LmiKind::SampledBlock(b) => b.nonnegative(),
+            LmiKind::SampledBlockEvent(b) => b.nonnegative(),
         }
     }
 
@@ -305,6 +335,7 @@ impl CertProblem {
                 }
             }
             LmiKind::SampledBlock(b) => c = b.objective(),
+            LmiKind::SampledBlockEvent(b) => c = b.objective(),
         }
         for k in self.nonnegative() {
             c[k] = 1.0 / self.sys.n as f64;
@@ -380,6 +411,23 @@ impl CertProblem {
                     lay.state_dim(),
                 )
             }
+            LmiKind::SampledBlockEvent(b) => {
+                let lay = b.lay;
+                clock_blocks(
+                    b.segments,
+                    &|node, name| BlockSpec {
+                        id: BlockId::P(node),
+                        claim: format!("W(·, {name}) ≻ 0"),
+                        dim: lay.state_dim(),
+                        role: BlockRole::Lyapunov,
+                        negate: false,
+                        in_sdp: true,
+                    },
+                    lay.flow_dim(),
+                    "jump: W(ζ⁺, 0) ≤ W(ζ⁻, h) + Σ τ_i K_i δ_i (S-procedure)".to_string(),
+                    lay.jump_dim(),
+                )
+            }
         }
     }
 
@@ -418,6 +466,11 @@ impl CertProblem {
                 b.emit_flow(&self.sys, seg, node, gamma, sink)
             }
             (LmiKind::SampledBlock(b), BlockId::Jump) => b.emit_jump(&self.sys, sink),
+            (LmiKind::SampledBlockEvent(b), BlockId::P(node)) => b.emit_w(node, sink),
+            (LmiKind::SampledBlockEvent(b), BlockId::Flow(seg, node)) => {
+                b.emit_flow(&self.sys, seg, node, gamma, sink)
+            }
+            (LmiKind::SampledBlockEvent(b), BlockId::Jump) => b.emit_jump(&self.sys, sink),
             _ => unreachable!("block {id:?} is not a block of this LMI"),
         }
     }
@@ -447,6 +500,9 @@ impl CertProblem {
                 (s.vars.p_matrix(node, values), spec.dim)
             }
             (LmiKind::SampledBlock(b), BlockId::Flow(_, node)) => {
+                return Some(b.gamma_slope(&self.sys, node, values));
+            }
+            (LmiKind::SampledBlockEvent(b), BlockId::Flow(_, node)) => {
                 return Some(b.gamma_slope(&self.sys, node, values));
             }
             _ => return None,
@@ -510,6 +566,7 @@ impl CertProblem {
     pub fn envelope_gain(&self) -> f64 {
         match &self.lmi {
             LmiKind::SampledBlock(b) => b.envelope_gain(&self.sys),
+            LmiKind::SampledBlockEvent(b) => b.envelope_gain(&self.sys),
             _ => 1.0,
         }
     }
@@ -520,6 +577,7 @@ impl CertProblem {
             LmiKind::Continuous { vars, .. } => values[vars.position(Var::Tau(i))],
             LmiKind::Sampled(s) => values[s.vars.tau(i)],
             LmiKind::SampledBlock(_) => 0.0,
+            LmiKind::SampledBlockEvent(b) => values[b.tau(i)],
         };
         self.has_delta_term().then(|| {
             (0..self.sys.n)
