@@ -300,7 +300,7 @@ impl BlockSampledLmi {
         }
     }
 
-    /// The flow of X = (ε_x, e_x) on `segment` at `node` ([`emit_x_flow`]).
+    /// The flow of X = (ε_x, e_x) on `segment` at `node`.
     pub fn emit_x_flow(&self, segment: usize, node: usize, gamma: f64, sink: &mut dyn Sink) {
         let lay = self.lay;
         let clock = ClockX {

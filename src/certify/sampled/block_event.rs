@@ -100,24 +100,43 @@ pub struct BlockEventLmi {
     pub segments: usize,
     /// σ_i.
     pub sigma: Vec<f64>,
-    /// S_j (Stein: G_jᵀ S_j G_j − S_j = −I, G_j = I − β h H_j).
+    /// S_j (Stein: G_jᵀ S_j G_j − S_j = −Q_j, G_j = I − β h H_j).
     pub shapes: Vec<DMatrix<f64>>,
+    /// Q_j: S_j(s) = S_j − (s/h)(1 − c) Q_j (I for [`BlockEventLmi::new`]'s shapes).
+    pub losses: Vec<DMatrix<f64>>,
 }
 
 impl BlockEventLmi {
     /// With no shapes when some held consensus map G_j = I − βhH_j does not contract (then no
     /// block can be proved and [`solve`] reports infeasibility).
     pub fn new(sys: &LqSystem, h: f64, segments: usize, sigma: Vec<f64>) -> Self {
+        let shapes = if h > 0.0 {
+            shapes(sys, h).unwrap_or_default()
+        } else {
+            Vec::new()
+        };
+        let eye = DMatrix::<f64>::identity(sys.n, sys.n);
+        let losses = vec![eye; shapes.len()];
+        Self::with_shapes(sys, h, segments, sigma, shapes, losses)
+    }
+
+    /// With given shapes S_j and losses Q_j (the certificate is sound for any; it is useful
+    /// when G_jᵀ S_j G_j − S_j = −Q_j with Q_j ≻ 0).
+    pub fn with_shapes(
+        sys: &LqSystem,
+        h: f64,
+        segments: usize,
+        sigma: Vec<f64>,
+        shapes: Vec<DMatrix<f64>>,
+        losses: Vec<DMatrix<f64>>,
+    ) -> Self {
         Self {
             lay: EventBlockLayout { n: sys.n },
             h,
             segments: segments.max(1),
             sigma,
-            shapes: if h > 0.0 {
-                shapes(sys, h).unwrap_or_default()
-            } else {
-                Vec::new()
-            },
+            shapes,
+            losses,
         }
     }
 
@@ -186,7 +205,7 @@ impl BlockEventLmi {
     fn remaining(&self, node: usize) -> f64 {
         (self.segments - node) as f64 / self.segments as f64
     }
-    /// (s/h)(1 − c): how much of I the p shape has lost at `node`.
+    /// (s/h)(1 − c): how much of Q_j the p shape has lost at `node`.
     fn lost(&self, node: usize) -> f64 {
         self.clock(node) * (1.0 - P_JUMP_SHARE)
     }
@@ -217,7 +236,7 @@ impl BlockEventLmi {
         sink: &mut dyn Sink,
     ) {
         let n = self.lay.n;
-        let s = &self.shapes[j];
+        let (s, q) = (&self.shapes[j], &self.losses[j]);
         let (theta, phi) = (self.theta(j), self.phi(j));
         let lost = self.lost(node);
         for b in 0..n {
@@ -225,9 +244,9 @@ impl BlockEventLmi {
                 if s[(a, b)] != 0.0 {
                     sink.add(p_at(a), p_at(b), theta, &[s[(a, b)]]);
                 }
-            }
-            if lost != 0.0 {
-                sink.add(p_at(b), p_at(b), theta, &[-lost]);
+                if lost != 0.0 && q[(a, b)] != 0.0 {
+                    sink.add(p_at(a), p_at(b), theta, &[-lost, q[(a, b)]]);
+                }
             }
             sink.add(u_at(b), u_at(b), phi, &[1.0]);
             if node != 0 {
@@ -278,26 +297,22 @@ impl BlockEventLmi {
         emit_x_flow(&clock, segment, node, gamma, sink);
         let lost = self.lost(node);
         let inv_h = 1.0 / self.h;
-        for (j, s) in self.shapes.iter().enumerate() {
+        for (j, (s, q)) in self.shapes.iter().zip(&self.losses).enumerate() {
             let (theta, phi) = (self.theta(j), self.phi(j));
             for b in 0..n {
-                // θ_j p_jᵀ (Ṡ + 2γ S_j(s)) p_j
-                if gamma != 0.0 {
-                    for a in 0..=b {
-                        if s[(a, b)] != 0.0 {
-                            sink.add(lay.p(a, j), lay.p(b, j), theta, &[2.0, gamma, s[(a, b)]]);
+                // θ_j p_jᵀ (Ṡ + 2γ S_j(s)) p_j, Ṡ = −(1 − c)/h Q_j
+                for a in 0..=b {
+                    let (p, r) = (lay.p(a, j), lay.p(b, j));
+                    if gamma != 0.0 && s[(a, b)] != 0.0 {
+                        sink.add(p, r, theta, &[2.0, gamma, s[(a, b)]]);
+                    }
+                    if q[(a, b)] != 0.0 {
+                        sink.add(p, r, theta, &[-(1.0 - P_JUMP_SHARE), inv_h, q[(a, b)]]);
+                        if gamma != 0.0 && lost != 0.0 {
+                            sink.add(p, r, theta, &[-2.0, gamma, lost, q[(a, b)]]);
                         }
                     }
-                    if lost != 0.0 {
-                        sink.add(lay.p(b, j), lay.p(b, j), theta, &[-2.0, gamma, lost]);
-                    }
                 }
-                sink.add(
-                    lay.p(b, j),
-                    lay.p(b, j),
-                    theta,
-                    &[-(1.0 - P_JUMP_SHARE), inv_h],
-                );
                 // 2 θ_j p_jᵀ S_j(s) 1 (ε_x,j − w_j)
                 for a in 0..n {
                     let sab = s[(b, a)];
@@ -305,10 +320,11 @@ impl BlockEventLmi {
                         sink.add(lay.p(b, j), lay.eps(j), theta, &[sab]);
                         sink.add(lay.p(b, j), lay.w(j), theta, &[-1.0, sab]);
                     }
-                }
-                if lost != 0.0 {
-                    sink.add(lay.p(b, j), lay.eps(j), theta, &[-lost]);
-                    sink.add(lay.p(b, j), lay.w(j), theta, &[lost]);
+                    let qab = q[(b, a)];
+                    if lost != 0.0 && qab != 0.0 {
+                        sink.add(lay.p(b, j), lay.eps(j), theta, &[-lost, qab]);
+                        sink.add(lay.p(b, j), lay.w(j), theta, &[lost, qab]);
+                    }
                 }
                 // φ_j (−κ/h + 2γ (1 − κ s/h)) ‖u_j‖²
                 let u = lay.u(b, j);
@@ -531,7 +547,6 @@ pub(crate) fn reduced_event_flow(
     gamma: f64,
 ) -> Option<Vec<ReducedEventFlow>> {
     let n = sys.n;
-    let eye = DMatrix::<f64>::identity(n, n);
     let ones = nalgebra::DVector::<f64>::from_element(n, 1.0);
     let d_u = U_FLOW_SHARE / lmi.h - 2.0 * gamma * (1.0 - U_FLOW_SHARE * lmi.clock(node));
     if !(d_u > 0.0) {
@@ -540,8 +555,9 @@ pub(crate) fn reduced_event_flow(
     let hs = sys.beta * (lmi.h - lmi.s(node));
     (0..n)
         .map(|j| {
-            let sj = &lmi.shapes[j] - &eye * lmi.lost(node);
-            let dhat = &eye * ((1.0 - P_JUMP_SHARE) / lmi.h) - &sj * (2.0 * gamma);
+            let q = &lmi.losses[j];
+            let sj = &lmi.shapes[j] - q * lmi.lost(node);
+            let dhat = q * ((1.0 - P_JUMP_SHARE) / lmi.h) - &sj * (2.0 * gamma);
             let d_p = dhat.clone().symmetric_eigen().eigenvalues.min();
             if !(d_p > 0.0) {
                 return None;
@@ -872,10 +888,20 @@ mod tests {
         x
     }
 
+    /// The forms are identities in any shapes: generic S_j and Q_j (dense, not I) exercise every
+    /// term of the shape losses.
     fn setup() -> (LqSystem, BlockEventLmi, Vec<f64>) {
         let sys = fixtures::system();
-        let lmi = BlockEventLmi::new(&sys, H, K, SIGMA.to_vec());
-        assert!(lmi.has_shapes(), "the held consensus maps contract");
+        let stein = BlockEventLmi::new(&sys, H, K, SIGMA.to_vec());
+        assert!(stein.has_shapes(), "the held consensus maps contract");
+        let n = sys.n;
+        let generic = |k: f64| {
+            let b = DMatrix::from_fn(n, n, |a, c| ((a * 3 + c * 7) as f64 + k).sin());
+            &b * b.transpose() * 0.2 + DMatrix::<f64>::identity(n, n)
+        };
+        let shapes = stein.shapes.iter().map(|s| s + generic(1.0)).collect();
+        let losses = (0..n).map(|j| generic(j as f64 + 2.0)).collect();
+        let lmi = BlockEventLmi::with_shapes(&sys, H, K, SIGMA.to_vec(), shapes, losses);
         let x = point(&lmi);
         (sys, lmi, x)
     }
@@ -931,8 +957,7 @@ mod tests {
         let xv = z.rows(0, 2 * n).clone_owned();
         let mut w = (xv.transpose() * px * &xv)[0];
         for j in 0..n {
-            let sj = &lmi.shapes[j]
-                - DMatrix::<f64>::identity(n, n) * (s / lmi.h * (1.0 - P_JUMP_SHARE));
+            let sj = &lmi.shapes[j] - &lmi.losses[j] * (s / lmi.h * (1.0 - P_JUMP_SHARE));
             let p = DVector::from_fn(n, |i, _| z[lay.p(i, j)]);
             let u = DVector::from_fn(n, |i, _| z[lay.u(i, j)]);
             w += x[lmi.theta(j)] * (p.transpose() * sj * &p)[0]
