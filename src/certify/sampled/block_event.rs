@@ -20,9 +20,9 @@
 //!
 //! **Certificate.** W(ζ, s) = Xᵀ P_X(s) X + Σ_j θ_j p_jᵀ S_j(s) p_j + Σ_j φ_j (1 − κ s/h) ‖u_j‖²,
 //! X = (ε_x, e_x), P_X(s) linear on K clock segments, θ_j, φ_j > 0, λ ≥ 0 constant on each
-//! segment, the shapes S_j(s) = S_j − (s/h)(1 − c) I of §10 (G_jᵀ S_j G_j − S_j = −I,
-//! c = [`P_JUMP_SHARE`]) and κ = [`U_FLOW_SHARE`]; τ ≥ 0 and μ free for the S-procedure at the
-//! jump. Blocks: W(·, s_k) ≻ 0 at every node (in ζ); the flow form at both ends of every
+//! segment, the shapes of §10 with a loss Q_j, S_j(s) = S_j − (s/h)(1 − c) Q_j
+//! (G_jᵀ S_j G_j − S_j = −Q_j, Q_j = I by default, c = [`P_JUMP_SHARE`]) and
+//! κ = [`U_FLOW_SHARE`]; τ ≥ 0 and μ free for the S-procedure at the jump. Blocks: W(·, s_k) ≻ 0 at every node (in ζ); the flow form at both ends of every
 //! segment (in (ζ, w)); the jump form
 //!
 //!   W(ζ⁻, h) − W(ζ⁺, 0) + Σ_i τ_i (‖e⁺_i‖² − σ_i Σ_j ((L u_j⁻)_i)²) + 2 Σ_c μ_c e⁺_c (e⁺_c − e⁻_c)
