@@ -526,14 +526,22 @@ fn max_memory_flag_sets_the_limit() {
 }
 
 /// Item 2: `certify`'s estimate counts Clarabel's KKT systems from below, so the star LMI of the
-/// event mode at 30 players (more than 40 GiB by that bound) is refused before it starts.
+/// event mode at 30 players (more than 40 GiB by that bound) is refused before it starts. (The
+/// default `auto` takes the block certificate there, whose estimate fits: proofs/certify.md §11.)
 #[test]
 fn certify_at_thirty_players_in_event_mode_is_refused_from_its_sizes() {
     let f = write_file(&scalar_file(30));
     let path = f.path().to_str().unwrap();
     let started = std::time::Instant::now();
     assert_one_line_error(
-        &["certify", path, "--max-memory", "12G"],
+        &[
+            "certify",
+            path,
+            "--structure",
+            "star",
+            "--max-memory",
+            "12G",
+        ],
         &["needs about", "Clarabel's KKT systems", "--max-memory"],
     );
     assert!(started.elapsed().as_secs() < 10, "{:?}", started.elapsed());
