@@ -10,12 +10,14 @@
 //! segment), the rate certificate alone.
 //! `n5_example_periodic_certify`: the whole `nse-check certify --mode periodic` on the example
 //! (rate at h = 0.025 and the h_max search, then the comparison; the bar is 20 s).
-//! `n10_event_certify*` (only with `NSE_BENCH_N10_EVENT=1`: ~10–16 min per iteration since the
-//! event mode certifies the loop as run, §8.7): one iteration is the whole default
-//! `nse-check certify <file>` (the rate, σ-scale and h_max searches sharing each round's two
-//! solves, then the comparison); `n10_event_certify` with σ_i = 0.8/d_i (not certifiable),
+//! `n10_event_certify*` (only with `NSE_BENCH_N10_EVENT=1`): one iteration is the whole default
+//! `nse-check certify <file>` in event mode (the rate, σ-scale and h_max searches sharing each
+//! round's two solves, then the comparison); `auto` takes the block certificate of the event law
+//! there (proofs/certify.md §11, N ≥ 10). `n10_event_certify` with σ_i = 0.8/d_i,
 //! `n10_event_certify_certifiable` with σ_i = 0.1/d_i (certifiable with continuous monitoring;
-//! as run, checks every 0.025, it is not: s_max = 0.956, h_max = 0.0239).
+//! as run, checks every 0.025, the star LMI gives s_max = 0.956, h_max = 0.0239, and the block
+//! certificate nothing). `n10_event_certify_star*` (only with `NSE_BENCH_N10_EVENT_STAR=1`:
+//! ~10–16 min per iteration, §8.7): the same with `--structure star`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nse_check::audit::certify::{certify as certify_command, CertifyOptions};
@@ -201,6 +203,18 @@ fn benches(c: &mut Criterion) {
     g.bench_function("n10_event_certify_certifiable", |b| {
         b.iter(|| certify_command(&p10c, &defaults).expect("certify"))
     });
+    if std::env::var_os("NSE_BENCH_N10_EVENT_STAR").is_some() {
+        let star = CertifyOptions {
+            structure: WStructure::Star,
+            ..CertifyOptions::default()
+        };
+        g.bench_function("n10_event_certify_star", |b| {
+            b.iter(|| certify_command(&p10, &star).expect("certify"))
+        });
+        g.bench_function("n10_event_certify_star_certifiable", |b| {
+            b.iter(|| certify_command(&p10c, &star).expect("certify"))
+        });
+    }
     g.finish();
 }
 
