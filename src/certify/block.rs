@@ -223,7 +223,7 @@ mod solve {
     use super::{psi_terms, shapes, star_vector, BlockPoint, Reduced};
     use crate::certify::problem::{CertProblem, LmiKind};
     use crate::certify::sdp::{self, SdpOutcome, SolveDepth};
-    use crate::certify::{CertifyError, SolverStatus};
+    use crate::certify::CertifyError;
     use nalgebra::DMatrix;
 
     /// The block certificate's SDP at rate γ (continuous mode, e = 0); the returned point is the
@@ -242,23 +242,13 @@ mod solve {
         let n = sys.n;
         let Some(shapes) = shapes(sys, gamma) else {
             // γ/β at or above the smallest real part of an eigenvalue of some H_j: no shape
-            return Ok(SdpOutcome {
-                status: SolverStatus::Unsolved,
-                x: vec![0.0; cp.num_vars()],
-                iterations: 0,
-                solve_time: 0.0,
-                primal_infeasible: true,
-            });
+            return Ok(SdpOutcome::infeasible(cp.num_vars()));
         };
         let red = Reduced::new(sys);
         let nvar = red.len();
         let mut bld = sdp::ConeBuilder::new(Vec::new());
         // P_0 − I ∈ PSD(N)
-        let p0: Vec<_> = (0..n)
-            .flat_map(|q| (0..=q).map(move |p| (p, q)))
-            .map(|(p, q)| (p, q, red.p0(p, q), 1.0))
-            .collect();
-        bld.psd(n, 1.0, &p0);
+        bld.psd_matrix_floor(n, |p, q| red.p0(p, q));
         // −Ψ − I ∈ PSD(2N)
         bld.psd(2 * n, -1.0, &psi_terms(sys, &red, &shapes, gamma));
         // λ ≥ 0, θ ≥ 1/β
@@ -291,13 +281,7 @@ mod solve {
             theta: (0..n).map(|j| xr[red.theta(j)]).collect(),
             lambda: (0..n).map(|i| xr[red.lambda(i)]).collect(),
         };
-        Ok(SdpOutcome {
-            status: sdp::status_of(sol.status),
-            x: star_vector(vars, &point, &shapes),
-            iterations: sol.iterations,
-            solve_time: sol.solve_time,
-            primal_infeasible: sol.status == clarabel::solver::SolverStatus::PrimalInfeasible,
-        })
+        Ok(SdpOutcome::of(sol, star_vector(vars, &point, &shapes)))
     }
 }
 

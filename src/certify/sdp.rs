@@ -19,7 +19,8 @@ use super::problem::CertProblem;
 use super::CertifyError;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultInfo, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+    DefaultInfo, DefaultSettingsBuilder, DefaultSolution, DefaultSolver, IPSolver, SolverStatus,
+    SupportedConeT,
 };
 
 extern crate openblas_src;
@@ -77,6 +78,15 @@ impl ConeBuilder {
     fn add(&mut self, row: usize, col: usize, v: f64) {
         let v = v * self.scale.get(col).copied().unwrap_or(1.0);
         *self.a.entry((row, col)).or_insert(0.0) += v;
+    }
+    /// M − I ∈ PSD(d) for a symmetric matrix M of decision variables, `var(a, b)` the position
+    /// of its entry (a, b), a ≤ b (P_X(s_k) ⪰ I in the block certificates).
+    pub(crate) fn psd_matrix_floor(&mut self, d: usize, var: impl Fn(usize, usize) -> usize) {
+        let terms: Vec<_> = (0..d)
+            .flat_map(|b| (0..=b).map(move |a| (a, b)))
+            .map(|(a, b)| (a, b, var(a, b), 1.0))
+            .collect();
+        self.psd(d, 1.0, &terms);
     }
     /// sign · G(x) − I ∈ PSD(d), G given by its terms (p, q, var, coefficient) on the symmetric
     /// entry {p, q}.
@@ -144,6 +154,32 @@ pub struct SdpOutcome {
     pub solve_time: f64,
     /// Clarabel's status is `PrimalInfeasible` (full infeasibility tolerances).
     pub primal_infeasible: bool,
+}
+
+impl SdpOutcome {
+    /// The outcome of a problem known infeasible before any solve (no shape exists, or a block's
+    /// own rate limit is passed): `len` zeros, flagged primal infeasible.
+    pub(crate) fn infeasible(len: usize) -> Self {
+        Self {
+            status: super::SolverStatus::Unsolved,
+            x: vec![0.0; len],
+            iterations: 0,
+            solve_time: 0.0,
+            primal_infeasible: true,
+        }
+    }
+
+    /// Clarabel's solution `sol` with the primal vector `x` (of the certificate, mapped back from
+    /// the solver's variables by the caller).
+    pub(crate) fn of(sol: &DefaultSolution<f64>, x: Vec<f64>) -> Self {
+        Self {
+            status: status_of(sol.status),
+            x,
+            iterations: sol.iterations,
+            solve_time: sol.solve_time,
+            primal_infeasible: sol.status == SolverStatus::PrimalInfeasible,
+        }
+    }
 }
 
 /// How far the interior-point method runs.
@@ -272,13 +308,7 @@ pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutco
     let c = cp.objective();
     let solver = run(&c, &a, &b, &cones, depth)?;
     let sol = &solver.solution;
-    Ok(SdpOutcome {
-        status: status_of(sol.status),
-        x: sol.x.clone(),
-        iterations: sol.iterations,
-        solve_time: sol.solve_time,
-        primal_infeasible: sol.status == SolverStatus::PrimalInfeasible,
-    })
+    Ok(SdpOutcome::of(sol, sol.x.clone()))
 }
 
 /// Sets up and runs Clarabel on min cᵀx s.t. A x + s = b, s ∈ `cones` (no quadratic term), with

@@ -589,7 +589,7 @@ mod solve {
     use super::{reduced_flow, BlockSampledLmi};
     use crate::certify::lmi::{LqSystem, Sink};
     use crate::certify::sdp::{self, SdpOutcome, SolveDepth};
-    use crate::certify::{CertifyError, SolverStatus};
+    use crate::certify::CertifyError;
 
     /// Collects a form's terms on (ε_x, e_x, w), dropping every term on u (or p), with w_i moved
     /// to 2N + i.
@@ -629,13 +629,7 @@ mod solve {
         let n = sys.n;
         let k = lmi.segments;
         let len = lmi.len();
-        let infeasible = || SdpOutcome {
-            status: SolverStatus::Unsolved,
-            x: vec![0.0; len],
-            iterations: 0,
-            solve_time: 0.0,
-            primal_infeasible: true,
-        };
+        let infeasible = || SdpOutcome::infeasible(len);
         if !lmi.has_shapes() {
             return Ok(infeasible());
         }
@@ -659,12 +653,7 @@ mod solve {
             bld.scale[lmi.theta(j)] = 1.0 / d_min;
         }
         for node in 0..=k {
-            let d = 2 * n;
-            let terms: Vec<_> = (0..d)
-                .flat_map(|b| (0..=b).map(move |a| (a, b)))
-                .map(|(a, b)| (a, b, lmi.p(node, a, b), 1.0))
-                .collect();
-            bld.psd(d, 1.0, &terms);
+            bld.psd_matrix_floor(2 * n, |a, b| lmi.p(node, a, b));
         }
         let (alpha, w) = (sys.alpha, |i: usize| 2 * n + i);
         for seg in 0..k {
@@ -738,17 +727,12 @@ mod solve {
         }
         let solver = sdp::run(&c, &amat, &bld.b, &bld.cones, depth)?;
         let sol = &solver.solution;
-        Ok(SdpOutcome {
-            status: sdp::status_of(sol.status),
-            x: sol.x[..len]
-                .iter()
-                .zip(&bld.scale)
-                .map(|(x, s)| x * s)
-                .collect(),
-            iterations: sol.iterations,
-            solve_time: sol.solve_time,
-            primal_infeasible: sol.status == clarabel::solver::SolverStatus::PrimalInfeasible,
-        })
+        let x = sol.x[..len]
+            .iter()
+            .zip(&bld.scale)
+            .map(|(x, s)| x * s)
+            .collect();
+        Ok(SdpOutcome::of(sol, x))
     }
 }
 
