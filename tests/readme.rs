@@ -148,6 +148,24 @@ fn readme_commands_name_existing_examples() {
     assert!(commands > 0, "no README command runs a file of examples/");
 }
 
+/// The inputs of proofs/certify.md's tables (proofs/data, written by its gen_lq.py) stay valid
+/// game files, so that the numbers quoted there can be measured again.
+#[test]
+fn the_proofs_data_files_validate() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("proofs/data");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).expect("proofs/data/") {
+        let path = entry.expect("a directory entry").path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let p = Problem::from_path(&path)
+                .unwrap_or_else(|e| panic!("{} does not validate: {e}", path.display()));
+            assert!(p.players() >= 10, "{}", path.display());
+            n += 1;
+        }
+    }
+    assert!(n >= 2, "proofs/data holds {n} game files");
+}
+
 #[test]
 fn shipped_examples_validate() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
