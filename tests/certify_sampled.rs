@@ -47,6 +47,51 @@ fn small_game_sigma(check_period: f64, trigger: &str, beta: f64, sigma: f64) -> 
     Problem::from_toml_str(&text).expect("the small game is valid")
 }
 
+/// One simulated run of the small game `p` (x* = (3, 5, 7)), the trigger checked every
+/// `check_period`: the number of checks, the broadcasts over them, and ‖z‖ = ‖(x − x*, y − 1⊗x*)‖
+/// at the recorded times (decimated; the last point is the last check).
+struct SmallRun {
+    checks: u64,
+    broadcasts: u64,
+    times: Vec<f64>,
+    z: Vec<f64>,
+}
+
+fn run_small_game(p: &Problem, check_period: f64) -> SmallRun {
+    use nse_check::sim::{self, OwnEstimate};
+    let x_star = DVector::from_vec(vec![3.0, 5.0, 7.0]);
+    let theorems = nse_check::audit::theorems(p).unwrap();
+    let kind = p.simulation.as_ref().unwrap().trigger;
+    let setup = sim::setup(p, &x_star, &theorems, OwnEstimate::Ode, kind, true).unwrap();
+    let mut law = sim::trigger::law_for(kind, &p.algorithm, 3);
+    let record = sim::dynamics::Record {
+        events: false,
+        trajectory: true,
+    };
+    let out = sim::dynamics::run(&setup, law.as_mut(), &mut sim::run_rng(1, 0), record);
+    assert!(out.failure.is_none());
+    let last = out.times.len() - 1;
+    let traj = out.trajectory.unwrap();
+    let z = (0..traj.times.len())
+        .map(|k| {
+            let mut e: f64 = 0.0;
+            for i in 0..3 {
+                e += (traj.x[k][i] - x_star[i]).powi(2);
+                for j in 0..3 {
+                    e += (traj.y[k][i * 3 + j] - x_star[j]).powi(2);
+                }
+            }
+            e.sqrt()
+        })
+        .collect();
+    SmallRun {
+        checks: (out.times[last] / check_period).round() as u64,
+        broadcasts: out.cumulative_broadcasts[last],
+        times: traj.times,
+        z,
+    }
+}
+
 fn example() -> Problem {
     Problem::from_path(Path::new("examples/spectrum_access.toml")).unwrap()
 }
@@ -327,7 +372,6 @@ fn block_certificate_of_the_periodic_law_holds_along_simulations() {
 /// every check while they stay silent at some checks (so the S-procedure's case is exercised).
 #[test]
 fn block_certificate_of_the_event_law_holds_along_simulations() {
-    use nse_check::sim::{self, OwnEstimate};
     let (beta, h, sigma) = (10.0, 0.004, 1e-4);
     let p = small_game_sigma(h, "stochastic", beta, sigma);
     let r = certify(
@@ -353,48 +397,23 @@ fn block_certificate_of_the_event_law_holds_along_simulations() {
     assert!(zeta > 0.0);
     let delta_sum0 = 3.0 * p.algorithm.delta0;
     for trigger in ["stochastic", "static"] {
-        let p = small_game_sigma(h, trigger, beta, sigma);
-        let x_star = DVector::from_vec(vec![3.0, 5.0, 7.0]);
-        let theorems = nse_check::audit::theorems(&p).unwrap();
-        let kind = p.simulation.as_ref().unwrap().trigger;
-        let setup = sim::setup(&p, &x_star, &theorems, OwnEstimate::Ode, kind, true).unwrap();
-        let mut law = sim::trigger::law_for(kind, &p.algorithm, 3);
-        let record = sim::dynamics::Record {
-            events: false,
-            trajectory: true,
-        };
-        let out = sim::dynamics::run(&setup, law.as_mut(), &mut sim::run_rng(1, 0), record);
-        assert!(out.failure.is_none());
-        let last = out.times.len() - 1;
-        let checks = (out.times[last] / h).round() as u64;
-        let sent = out.cumulative_broadcasts[last];
+        let run = run_small_game(&small_game_sigma(h, trigger, beta, sigma), h);
+        let (checks, sent, z) = (run.checks, run.broadcasts, &run.z);
         assert!(sent < 3 * checks, "{trigger}: silent at no check");
-        let traj = out.trajectory.unwrap();
-        let (xs, ys) = (&traj.x, &traj.y);
-        let z = |k: usize| -> f64 {
-            let mut e: f64 = 0.0;
-            for i in 0..3 {
-                e += (xs[k][i] - x_star[i]).powi(2);
-                for j in 0..3 {
-                    e += (ys[k][i * 3 + j] - x_star[j]).powi(2);
-                }
-            }
-            e.sqrt()
-        };
-        let z0 = z(0);
+        let z0 = z[0];
         let v0 = cp.envelope_gain() * (ev.lambda_max_w_bound * z0 * z0 + zeta * delta_sum0);
         let mut worst: f64 = 0.0;
-        for (k, &t) in traj.times.iter().enumerate() {
+        for (k, &t) in run.times.iter().enumerate() {
             let bound = (v0 / ev.w_margin_proved).sqrt() * (-rate * t).exp() * (1.0 + 1e-6);
-            assert!(z(k) <= bound, "{trigger}: ‖z({t})‖ = {} > {bound}", z(k));
-            worst = worst.max(z(k) / bound);
+            assert!(z[k] <= bound, "{trigger}: ‖z({t})‖ = {} > {bound}", z[k]);
+            worst = worst.max(z[k] / bound);
         }
         eprintln!(
             "{trigger}: rate {rate}, broadcasts {sent} of {}, max ‖z‖/bound {worst}",
             3 * checks
         );
-        let end = traj.times.len() - 1;
-        assert!(z(end) < 1e-2 * z0, "{trigger}: ‖z(T)‖ = {}", z(end));
+        let end = z.len() - 1;
+        assert!(z[end] < 1e-2 * z0, "{trigger}: ‖z(T)‖ = {}", z[end]);
     }
 }
 
@@ -405,51 +424,25 @@ fn simulate_under_envelope(
     gain: f64,
     beta: f64,
 ) {
-    use nse_check::sim::{self, OwnEstimate};
     assert!(ev.verified && ev.check_period == Some(h_max));
     let envelope = (gain * ev.lambda_max_w_bound / ev.w_margin_proved).sqrt();
     for trigger in ["continuous", "periodic"] {
-        let p = small_game_with(h_max, trigger, beta);
-        let x_star = DVector::from_vec(vec![3.0, 5.0, 7.0]);
-        let theorems = nse_check::audit::theorems(&p).unwrap();
-        let kind = p.simulation.as_ref().unwrap().trigger;
-        let setup = sim::setup(&p, &x_star, &theorems, OwnEstimate::Ode, kind, true).unwrap();
-        let mut law = sim::trigger::law_for(kind, &p.algorithm, 3);
-        let record = sim::dynamics::Record {
-            events: false,
-            trajectory: true,
-        };
-        let out = sim::dynamics::run(&setup, law.as_mut(), &mut sim::run_rng(1, 0), record);
-        assert!(out.failure.is_none());
-        // every player broadcasts at every check (the series are decimated: the last point is
-        // the last check)
-        let last = out.times.len() - 1;
-        let checks = (out.times[last] / h_max).round() as u64;
-        assert_eq!(out.cumulative_broadcasts[last], 3 * checks, "{trigger}");
-        let traj = out.trajectory.unwrap();
-        let (xs, ys) = (&traj.x, &traj.y);
-        let z = |k: usize| -> f64 {
-            let mut e: f64 = 0.0;
-            for i in 0..3 {
-                e += (xs[k][i] - x_star[i]).powi(2);
-                for j in 0..3 {
-                    e += (ys[k][i * 3 + j] - x_star[j]).powi(2);
-                }
-            }
-            e.sqrt()
-        };
-        let z0 = z(0);
+        let run = run_small_game(&small_game_with(h_max, trigger, beta), h_max);
+        // every player broadcasts at every check
+        assert_eq!(run.broadcasts, 3 * run.checks, "{trigger}");
+        let z = &run.z;
+        let z0 = z[0];
         let mut worst: f64 = 0.0;
-        for (k, &t) in traj.times.iter().enumerate() {
+        for (k, &t) in run.times.iter().enumerate() {
             let bound = envelope * z0 * (-rate * t).exp() * (1.0 + 1e-6) + 1e-9 * z0;
-            assert!(z(k) <= bound, "{trigger}: ‖z({t})‖ = {} > {bound}", z(k));
-            worst = worst.max(z(k) / bound);
+            assert!(z[k] <= bound, "{trigger}: ‖z({t})‖ = {} > {bound}", z[k]);
+            worst = worst.max(z[k] / bound);
         }
         eprintln!(
             "{trigger}: h {h_max}, rate {rate}, envelope constant {envelope}, max ‖z‖/bound {worst}"
         );
-        let end = traj.times.len() - 1;
-        assert!(z(end) < 1e-2 * z0, "{trigger}: ‖z(T)‖ = {}", z(end));
+        let end = z.len() - 1;
+        assert!(z[end] < 1e-2 * z0, "{trigger}: ‖z(T)‖ = {}", z[end]);
     }
 }
 
