@@ -82,6 +82,31 @@ pub struct BlockSpec {
     pub in_sdp: bool,
 }
 
+/// [`clock_blocks`] of a block certificate (§10, §11): W(·, s_k) ≻ 0 as a form in ζ
+/// (dimension `state_dim`) at every node.
+fn block_clock_blocks(
+    segments: usize,
+    state_dim: usize,
+    flow_dim: usize,
+    jump_claim: &str,
+    jump_dim: usize,
+) -> Vec<BlockSpec> {
+    clock_blocks(
+        segments,
+        &|node, name| BlockSpec {
+            id: BlockId::P(node),
+            claim: format!("W(·, {name}) ≻ 0"),
+            dim: state_dim,
+            role: BlockRole::Lyapunov,
+            negate: false,
+            in_sdp: true,
+        },
+        flow_dim,
+        jump_claim.to_string(),
+        jump_dim,
+    )
+}
+
 /// The blocks of a clock-dependent certificate with K = `segments`: the Lyapunov matrix at every
 /// node (`lyapunov(node, name)`), the flow condition at both ends of every segment, the jump.
 fn clock_blocks(
@@ -394,40 +419,20 @@ impl CertProblem {
                     s.jump_dim(),
                 )
             }
-            LmiKind::SampledBlock(b) => {
-                let lay = b.lay;
-                clock_blocks(
-                    b.segments,
-                    &|node, name| BlockSpec {
-                        id: BlockId::P(node),
-                        claim: format!("W(·, {name}) ≻ 0"),
-                        dim: lay.state_dim(),
-                        role: BlockRole::Lyapunov,
-                        negate: false,
-                        in_sdp: true,
-                    },
-                    lay.flow_dim(),
-                    "jump: W(ζ⁺, 0) ≤ W(ζ⁻, h) (every player broadcasts)".to_string(),
-                    lay.state_dim(),
-                )
-            }
-            LmiKind::SampledBlockEvent(b) => {
-                let lay = b.lay;
-                clock_blocks(
-                    b.segments,
-                    &|node, name| BlockSpec {
-                        id: BlockId::P(node),
-                        claim: format!("W(·, {name}) ≻ 0"),
-                        dim: lay.state_dim(),
-                        role: BlockRole::Lyapunov,
-                        negate: false,
-                        in_sdp: true,
-                    },
-                    lay.flow_dim(),
-                    "jump: W(ζ⁺, 0) ≤ W(ζ⁻, h) + Σ τ_i K_i δ_i (S-procedure)".to_string(),
-                    lay.jump_dim(),
-                )
-            }
+            LmiKind::SampledBlock(b) => block_clock_blocks(
+                b.segments,
+                b.lay.state_dim(),
+                b.lay.flow_dim(),
+                "jump: W(ζ⁺, 0) ≤ W(ζ⁻, h) (every player broadcasts)",
+                b.lay.state_dim(),
+            ),
+            LmiKind::SampledBlockEvent(b) => block_clock_blocks(
+                b.segments,
+                b.lay.state_dim(),
+                b.lay.flow_dim(),
+                "jump: W(ζ⁺, 0) ≤ W(ζ⁻, h) + Σ τ_i K_i δ_i (S-procedure)",
+                b.lay.jump_dim(),
+            ),
         }
     }
 
