@@ -99,6 +99,29 @@ pub(super) struct ClockX<'a> {
     pub w: &'a dyn Fn(usize) -> usize,
 }
 
+/// The SDP objective of both block certificates on a certificate vector of `len` numbers: the
+/// traces of P_X(s_k) (`diag(node, a)` the position of P_X(s_node)_aa, 2N entries at each of
+/// `nodes` nodes) over 2N·nodes, and the numbers of `nonnegative` over N. The LMI is
+/// homogeneous; this keeps the point bounded (free multipliers get 0).
+pub(super) fn clock_objective(
+    len: usize,
+    n: usize,
+    nodes: usize,
+    diag: impl Fn(usize, usize) -> usize,
+    nonnegative: std::ops::Range<usize>,
+) -> Vec<f64> {
+    let mut c = vec![0.0; len];
+    for node in 0..nodes {
+        for a in 0..2 * n {
+            c[diag(node, a)] = 1.0 / (2 * n * nodes) as f64;
+        }
+    }
+    for v in nonnegative {
+        c[v] = 1.0 / n as f64;
+    }
+    c
+}
+
 /// The flow of X = (ε_x, e_x) on `segment` at `node`: Xᵀ Ṗ_X X + 2 Xᵀ P_X Ẋ + 2γ Xᵀ P_X X,
 /// Ẋ = (−ε_x + w, ε_x − w) (both block certificates: ė_x = −ẋ since x̂ is held).
 pub(super) fn emit_x_flow(
@@ -197,17 +220,13 @@ impl BlockSampledLmi {
     /// The SDP's objective on the certificate vector: the traces of the P_X(s_k) over 2N(K + 1)
     /// and θ, λ over N (the LMI is homogeneous; this keeps the point bounded).
     pub fn objective(&self) -> Vec<f64> {
-        let n = self.lay.n;
-        let mut c = vec![0.0; self.len()];
-        for node in 0..self.nodes() {
-            for a in 0..2 * n {
-                c[self.p(node, a, a)] = 1.0 / (2 * n * self.nodes()) as f64;
-            }
-        }
-        for v in self.nonnegative() {
-            c[v] = 1.0 / n as f64;
-        }
-        c
+        clock_objective(
+            self.len(),
+            self.lay.n,
+            self.nodes(),
+            |node, a| self.p(node, a, a),
+            self.nonnegative(),
+        )
     }
 
     /// P_X at `node` from a certificate vector.

@@ -29,7 +29,7 @@
 //!
 //! in χ = (ζ⁻, e⁺_x, e⁺_y) (dim 3N + 3N²), which gives W(t_k⁺) ≤ W(t_k⁻) + Σ_i τ_i K_i δ_i(t_k).
 
-use super::block::{emit_x_flow, shapes, tri, ClockX, Terms};
+use super::block::{clock_objective, emit_x_flow, shapes, tri, ClockX, Terms};
 use crate::certify::lmi::{laplacian_row, LqSystem, Sink};
 use crate::certify::verify::EvalSink;
 use nalgebra::DMatrix;
@@ -213,17 +213,13 @@ impl BlockEventLmi {
     /// The SDP's objective: the traces of the P_X(s_k) over 2N(K + 1) and the nonnegative
     /// multipliers over N (the LMI is homogeneous; this keeps the point bounded; μ is free).
     pub fn objective(&self) -> Vec<f64> {
-        let n = self.lay.n;
-        let mut c = vec![0.0; self.len()];
-        for node in 0..self.nodes() {
-            for a in 0..2 * n {
-                c[self.px(node, a, a)] = 1.0 / (2 * n * self.nodes()) as f64;
-            }
-        }
-        for v in self.nonnegative() {
-            c[v] = 1.0 / n as f64;
-        }
-        c
+        clock_objective(
+            self.len(),
+            self.lay.n,
+            self.nodes(),
+            |node, a| self.px(node, a, a),
+            self.nonnegative(),
+        )
     }
 
     /// θ_j p_jᵀ S_j(s_node) p_j + φ_j (1 − κ s/h) ‖u_j‖² with p_j, u_j at `p_at`, `u_at`.
