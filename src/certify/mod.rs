@@ -414,7 +414,7 @@ pub fn workload(
             WStructure::Full => CertifyStructure::Full,
             WStructure::Block => CertifyStructure::Block,
             WStructure::Auto => CertifyStructure::Auto {
-                block_from: WStructure::block_from(mode).unwrap_or(usize::MAX),
+                block_from: WStructure::block_from(mode),
             },
         },
         clock_segments: clock_segments.unwrap_or(1),

@@ -69,18 +69,19 @@ impl WStructure {
     /// 4.8 GB against 16 s and 0.2 GB (proofs/certify.md §10).
     pub const BLOCK_FROM_PERIODIC: usize = 8;
 
-    /// From this many players on, `Auto` is `Block` in event mode: at N = 10 (β = 10,
-    /// h = 0.005) the block certificate of the event law took 54 s and 0.35 GB for rate 0.0335
-    /// with σ_i = 10⁻⁴/d_i, where the star LMI over ξ = (z, e) takes 10 to 16 minutes; the block
-    /// one certifies far smaller σ_i (proofs/certify.md §11), which the report says.
+    /// From this many players on, `Auto` is `Block` in event mode: on proofs/data/g10.toml
+    /// (N = 10, β = 10, h = 0.005, σ_i = 10⁻⁴/d_i) the block certificate of the event law took
+    /// 49 s and 0.35 GB for rate 0.0421, the star LMI over ξ = (z, e) 22 minutes and 5.7 GB for
+    /// 0.0514; the block one certifies far smaller σ_i (σ scale 3.77 against 736,
+    /// proofs/certify.md §11), and its report names the star LMI when it fails.
     pub const BLOCK_FROM_EVENT: usize = 10;
 
     /// The player count from which `Auto` is `Block` in `mode`.
-    pub fn block_from(mode: super::CertifyMode) -> Option<usize> {
+    pub fn block_from(mode: super::CertifyMode) -> usize {
         match mode {
-            super::CertifyMode::Continuous => Some(Self::BLOCK_FROM),
-            super::CertifyMode::Periodic => Some(Self::BLOCK_FROM_PERIODIC),
-            super::CertifyMode::Event => Some(Self::BLOCK_FROM_EVENT),
+            super::CertifyMode::Continuous => Self::BLOCK_FROM,
+            super::CertifyMode::Periodic => Self::BLOCK_FROM_PERIODIC,
+            super::CertifyMode::Event => Self::BLOCK_FROM_EVENT,
         }
     }
 
@@ -88,10 +89,10 @@ impl WStructure {
     /// mode §9, the periodic law §10, the event law §11 of proofs/certify.md), else `Star`;
     /// every other structure is kept.
     pub fn resolve(self, n: usize, mode: super::CertifyMode) -> Self {
-        match (self, Self::block_from(mode)) {
-            (WStructure::Auto, Some(from)) if n >= from => WStructure::Block,
-            (WStructure::Auto, _) => WStructure::Star,
-            (other, _) => other,
+        match self {
+            WStructure::Auto if n >= Self::block_from(mode) => WStructure::Block,
+            WStructure::Auto => WStructure::Star,
+            other => other,
         }
     }
 }
