@@ -47,23 +47,23 @@ fn small_game_sigma(check_period: f64, trigger: &str, beta: f64, sigma: f64) -> 
     Problem::from_toml_str(&text).expect("the small game is valid")
 }
 
-/// One simulated run of the small game `p` (x* = (3, 5, 7)), the trigger checked every
-/// `check_period`: the number of checks, the broadcasts over them, and ‖z‖ = ‖(x − x*, y − 1⊗x*)‖
-/// at the recorded times (decimated; the last point is the last check).
-struct SmallRun {
+/// One simulated run of the game `p` whose Nash equilibrium is `x_star`, the trigger checked
+/// every `check_period`: the number of checks, the broadcasts over them, and
+/// ‖z‖ = ‖(x − x*, y − 1⊗x*)‖ at the recorded times (decimated; the last point is the last check).
+struct Run {
     checks: u64,
     broadcasts: u64,
     times: Vec<f64>,
     z: Vec<f64>,
 }
 
-fn run_small_game(p: &Problem, check_period: f64) -> SmallRun {
+fn run_game(p: &Problem, x_star: &DVector<f64>, check_period: f64) -> Run {
     use nse_check::sim::{self, OwnEstimate};
-    let x_star = DVector::from_vec(vec![3.0, 5.0, 7.0]);
+    let n = x_star.len();
     let theorems = nse_check::audit::theorems(p).unwrap();
     let kind = p.simulation.as_ref().unwrap().trigger;
-    let setup = sim::setup(p, &x_star, &theorems, OwnEstimate::Ode, kind, true).unwrap();
-    let mut law = sim::trigger::law_for(kind, &p.algorithm, 3);
+    let setup = sim::setup(p, x_star, &theorems, OwnEstimate::Ode, kind, true).unwrap();
+    let mut law = sim::trigger::law_for(kind, &p.algorithm, n);
     let record = sim::dynamics::Record {
         events: false,
         trajectory: true,
@@ -75,21 +75,26 @@ fn run_small_game(p: &Problem, check_period: f64) -> SmallRun {
     let z = (0..traj.times.len())
         .map(|k| {
             let mut e: f64 = 0.0;
-            for i in 0..3 {
+            for i in 0..n {
                 e += (traj.x[k][i] - x_star[i]).powi(2);
-                for j in 0..3 {
-                    e += (traj.y[k][i * 3 + j] - x_star[j]).powi(2);
+                for j in 0..n {
+                    e += (traj.y[k][i * n + j] - x_star[j]).powi(2);
                 }
             }
             e.sqrt()
         })
         .collect();
-    SmallRun {
+    Run {
         checks: (out.times[last] / check_period).round() as u64,
         broadcasts: out.cumulative_broadcasts[last],
         times: traj.times,
         z,
     }
+}
+
+/// [`run_game`] on the small game (x* = (3, 5, 7)).
+fn run_small_game(p: &Problem, check_period: f64) -> Run {
+    run_game(p, &DVector::from_vec(vec![3.0, 5.0, 7.0]), check_period)
 }
 
 fn example() -> Problem {
@@ -497,4 +502,168 @@ fn measure_h_max_against_h_linearised_on_five_graphs() {
             started.elapsed().as_secs_f64()
         );
     }
+}
+
+/// The text of an event-law game: F(x) = M(x − x*) on the box [−20, 20]ᴺ (x* interior), the
+/// digraph `g`, η = 10, κ = 1.075, a = 0.05, and one simulated run of `trigger` checked every
+/// `h` (step h) over `horizon`.
+#[allow(clippy::too_many_arguments)]
+fn event_game_text(
+    m: &DMatrix<f64>,
+    x_star: &DVector<f64>,
+    g: &nse_check::network::Digraph,
+    (alpha, beta, sigma): (f64, f64, f64),
+    x0: &DVector<f64>,
+    h: f64,
+    horizon: f64,
+    trigger: &str,
+) -> String {
+    let list = |v: &[f64]| {
+        let items: Vec<String> = v.iter().map(|x| format!("{x:e}")).collect();
+        format!("[{}]", items.join(", "))
+    };
+    let rows = |a: &DMatrix<f64>| {
+        let r: Vec<String> = a
+            .row_iter()
+            .map(|r| list(&r.iter().copied().collect::<Vec<_>>()))
+            .collect();
+        format!("[{}]", r.join(", "))
+    };
+    let b = -(m * x_star);
+    let checks = (horizon / h).ceil();
+    format!(
+        "[game]\nlower = -20.0\nupper = 20.0\n[game.cost]\nmodel = \"linear_quadratic\"\n\
+         matrix = {}\noffset = {}\n[graph]\nadjacency = {}\n\
+         [algorithm]\nalpha = {alpha:e}\nbeta = {beta:e}\nsigma = {sigma:e}\neta = 10.0\n\
+         kappa = 1.075\nc = 1.0\na = 0.05\n\
+         [simulation]\nx0 = {}\nhorizon = {:e}\nstep = {h:e}\ncheck_period = {h:e}\nruns = 1\n\
+         seed = 1\ntrigger = \"{trigger}\"\n",
+        rows(m),
+        list(b.as_slice()),
+        rows(g.adjacency()),
+        list(x0.as_slice()),
+        checks * h,
+    )
+}
+
+/// Soundness of the event law's block certificate (issue #14, proofs/certify.md §11) on 32
+/// random games with 2 to 8 players: strongly monotone LQ games with an interior x*, digraphs of
+/// every shape from `nse_check::testing`, α ∈ [0.05, 0.35], β ∈ [5, 20], checks every h with
+/// βh(2d_max + 1) ∈ [0.05, 0.2] and σ_i ∈ [10⁻⁵, 10⁻⁴]. Where `certify --structure block`
+/// verifies, its rate never exceeds the periodic linear loops' rate (slopes 0 and 1, an upper
+/// bound of any certificate of the event law, whose admissible behaviours include broadcasting
+/// at every check), every block is proved, and the simulator's `stochastic` and `static` laws,
+/// checked every h, stay under the certified envelope
+/// ‖z(t)‖² ≤ c (λ_max(W(0)) ‖z(0)‖² + ζ_h Σ δ_i(0)) / λ_min(W) · e^{−2γt} at every recorded
+/// point. Enough cases must verify, and enough runs must stay silent at some checks, for the
+/// property to say something about the S-procedure's case.
+#[test]
+fn event_block_certificates_are_sound_on_random_games() {
+    use proptest::strategy::{Strategy, ValueTree};
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1411);
+    let mut runner = TestRunner::new_with_rng(
+        Config::default(),
+        TestRng::from_seed(RngAlgorithm::ChaCha, &[11; 32]),
+    );
+    let (mut verified, mut runs, mut silent_runs) = (0, 0, 0);
+    let mut worst: f64 = 0.0;
+    for case in 0..32 {
+        let n = 2 + case % 7;
+        let m = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                0.8 + rng.random::<f64>()
+            } else {
+                (rng.random::<f64>() - 0.5) / n as f64
+            }
+        });
+        let x_star = DVector::from_fn(n, |_, _| 10.0 * rng.random::<f64>() - 5.0);
+        let x0 = DVector::from_fn(n, |_, _| 20.0 * rng.random::<f64>() - 10.0);
+        let alpha = 0.05 + 0.3 * rng.random::<f64>();
+        let beta = 5.0 + 15.0 * rng.random::<f64>();
+        let sigma = 10f64.powf(-5.0 + rng.random::<f64>());
+        let g = nse_check::testing::strongly_connected_digraphs(n..=n)
+            .new_tree(&mut runner)
+            .expect("a digraph")
+            .current();
+        let d_max = g.in_degree().into_iter().fold(0.0, f64::max);
+        let h = (0.05 + 0.15 * rng.random::<f64>()) / (beta * (2.0 * d_max + 1.0));
+        let params = (alpha, beta, sigma);
+        let text = |horizon: f64, trigger: &str| {
+            event_game_text(&m, &x_star, &g, params, &x0, h, horizon, trigger)
+        };
+        let p = Problem::from_toml_str(&text(1.0, "stochastic")).expect("a valid game file");
+        let r = certify(
+            &p,
+            &CertifyOptions {
+                mode: CertifyMode::Event,
+                structure: WStructure::Block,
+                bisection_steps: 4,
+                sigma_scale: false,
+                period_search: false,
+                simulations: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let Some(rate) = r.rate else { continue };
+        verified += 1;
+        let ub = r.rate_result.rate_upper_bound;
+        assert!(
+            rate > 0.0 && rate <= ub * (1.0 + 1e-9),
+            "case {case}: rate {rate} above the periodic loops' {ub}"
+        );
+        let ev = r.rate_result.evidence.clone().unwrap();
+        assert!(ev.verified && ev.check_period == Some(h), "case {case}");
+        assert!(ev.blocks.iter().all(|b| b.verified), "case {case}");
+        let segments = r.clock_segments.unwrap();
+        let cp = CertProblem::sampled_block_event(
+            system(&p),
+            h,
+            segments,
+            vec![sigma; n],
+            10.0,
+            k_delta(n),
+        );
+        let zeta = cp.zeta_at(ev.tau_k_max, rate).unwrap();
+        let delta_sum0 = n as f64 * p.algorithm.delta0;
+        // run until the envelope itself is down to 10⁻⁴‖z(0)‖ (‖z(0)‖ ≥ ‖x(0) − x*‖), so that
+        // it bites: a rate overstated by 3× leaves runs above it
+        let z0_low = (&x0 - &x_star).norm();
+        let c_env = (cp.envelope_gain()
+            * (ev.lambda_max_w_bound + zeta * delta_sum0 / (z0_low * z0_low))
+            / ev.w_margin_proved)
+            .sqrt();
+        let horizon = ((c_env.ln() + 4.0 * 10f64.ln()) / rate).min(300.0);
+        for trigger in ["stochastic", "static"] {
+            let run = run_game(
+                &Problem::from_toml_str(&text(horizon, trigger)).unwrap(),
+                &x_star,
+                h,
+            );
+            runs += 1;
+            if run.broadcasts < n as u64 * run.checks {
+                silent_runs += 1;
+            }
+            let z0 = run.z[0];
+            let v0 = cp.envelope_gain() * (ev.lambda_max_w_bound * z0 * z0 + zeta * delta_sum0);
+            for (k, &t) in run.times.iter().enumerate() {
+                let bound = (v0 / ev.w_margin_proved).sqrt() * (-rate * t).exp() * (1.0 + 1e-6);
+                assert!(
+                    run.z[k] <= bound,
+                    "case {case} (N = {n}), {trigger}: ‖z({t})‖ = {} > {bound}",
+                    run.z[k]
+                );
+                worst = worst.max(run.z[k] / bound);
+            }
+        }
+        eprintln!("case {case}: N = {n}, β = {beta:.1}, h = {h:.2e}, σ = {sigma:.1e}: rate {rate:.4} (bound {ub:.4})");
+    }
+    eprintln!("{verified} of 32 verified; {silent_runs} of {runs} runs silent at some check; max ‖z‖/bound {worst}");
+    assert!(verified >= 16, "only {verified} of 32 cases verified");
+    assert!(
+        2 * silent_runs >= runs,
+        "only {silent_runs} of {runs} runs were silent at some check"
+    );
 }
