@@ -117,10 +117,10 @@ pub enum Command {
         #[arg(long)]
         grid: bool,
         /// The Lyapunov matrix W: star (chordal; minutes and gigabytes from N = 12 on), full
-        /// (dense, N <= 5), block (continuous and periodic modes: W fixed up to a few numbers
-        /// per player, cones of size 2N (continuous) or 2N and 3N (periodic); weaker, scales to
-        /// tens of players), auto (block in continuous mode from 12 players on and in periodic
-        /// mode from 8, star otherwise).
+        /// (dense, N <= 5), block (every mode: W fixed up to a few numbers per player, cones of
+        /// size 2N (continuous), 2N and 3N (periodic) or up to 3N + 2 (event); weaker, scales to
+        /// tens of players), auto (block from 12 players on in continuous mode, from 8 in
+        /// periodic mode and from 10 in event mode, star otherwise).
         #[arg(long, value_enum, default_value_t = WStructure::Auto)]
         structure: WStructure,
         /// Resolution of the rate search: it stops at (upper bound)/2^steps (at most 40).

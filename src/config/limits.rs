@@ -205,8 +205,7 @@ pub enum CertifyStructure {
     Star,
     Full,
     Block,
-    /// Block in continuous and periodic mode from this many players on (the mode's own
-    /// threshold), star otherwise.
+    /// Block from this many players on (the mode's own threshold), star otherwise.
     Auto {
         block_from: usize,
     },
