@@ -52,48 +52,60 @@ pub fn spectral_radius(a: &DMatrix<f64>) -> Option<f64> {
     None
 }
 
-/// The decay rate −ln ρ(Φ_k(h))/h of the periodic loop with slopes k (per unit time).
+/// ρ(Φ_k) − 1 from D = e^{F_k h} − I (`e1`, of ξ = (z, e)): Φ_k − I = D_zz, and the excess is
+/// taken from the eigenvalues of D_zz, never from Φ_k = I + O(h) (whose rounding of 1 hides the
+/// decay h|Re μ| of a slow mode: at β = 9900, h = 4e-7 that gave ρ > 1, a negative "upper
+/// bound" of the rate and an unstable h of 4e-10, where the loop decays at 1.3e-4).
+fn excess_of(e1: &DMatrix<f64>, nz: usize) -> Option<f64> {
+    crate::sampled::lifted::identity_plus_excess(&e1.view((0, 0), (nz, nz)).into_owned())
+}
+
+/// The decay rate −ln ρ(Φ_k(h))/h of the periodic loop with slopes k (per unit time), computed
+/// as −ln(1 + (ρ − 1))/h with ρ − 1 free of cancellation ([`excess_of`]).
 pub fn periodic_rate(sys: &LqSystem, slope: &DVector<f64>, h: f64) -> Option<f64> {
-    spectral_radius(&periodic_transition(sys, slope, h)).map(|r| -r.ln() / h)
+    let nz = SampledLayout { n: sys.n }.nz();
+    let d = crate::sampled::lifted::expm1(&(flow_matrix(sys, slope) * h))?;
+    excess_of(&d, nz).map(|x| -x.ln_1p() / h)
 }
 
 /// The first check period at which the periodic loop with slopes k stops being stable
 /// (ρ(Φ_k(h)) ≥ 1), searched on the grid h_0 · 2^(i/4) up to `h_cap` and refined by bisection to
 /// 0.1 %: a floating-point estimate (a grid can step over a short unstable window) that only
 /// bounds where a search looks. `Some(0)` when ρ ≥ 1 already at h_0 = `h_min`; `None` when
-/// stable on the whole grid.
+/// stable on the whole grid. Every ρ − 1 is taken from D = e^{F h} − I ([`excess_of`]); the grid
+/// doubles h by D(2h) = 2D + D², without forming e^{F h}.
 pub fn first_unstable_period(
     sys: &LqSystem,
     slope: &DVector<f64>,
     h_min: f64,
     h_cap: f64,
 ) -> Option<f64> {
+    use crate::sampled::lifted::expm1;
     let nz = SampledLayout { n: sys.n }.nz();
     let f = flow_matrix(sys, slope);
-    let unstable = |h: f64| -> bool {
-        let e = (&f * h).exp();
-        spectral_radius(&e.view((0, 0), (nz, nz)).into_owned()).is_none_or(|r| !(r < 1.0))
+    let unstable_at = |d: Option<&DMatrix<f64>>| -> bool {
+        d.and_then(|d| excess_of(d, nz)).is_none_or(|x| !(x < 0.0))
     };
+    let unstable = |h: f64| unstable_at(expm1(&(&f * h)).as_ref());
     if unstable(h_min) {
         return Some(0.0);
     }
-    // four exponentials, then squaring: e^{F h 2^m} = (e^{F h})^(2^m)
+    // four exponentials, then doubling: D(2h) = 2D(h) + D(h)²
     let mut first: Option<(f64, f64)> = None;
     for q in 0..4 {
         let h0 = h_min * 2f64.powf(q as f64 / 4.0);
-        let mut e = (&f * h0).exp();
+        let mut d = expm1(&(&f * h0));
         let mut h = h0;
         let mut prev = h_min;
         while h <= h_cap {
-            let r = spectral_radius(&e.view((0, 0), (nz, nz)).into_owned());
-            if r.is_none_or(|r| !(r < 1.0)) {
+            if unstable_at(d.as_ref()) {
                 if first.is_none_or(|(_, hi)| h < hi) {
                     first = Some((prev.max(h / 2.0), h));
                 }
                 break;
             }
             prev = h;
-            e = &e * &e;
+            d = d.map(|d| &d * 2.0 + &d * &d);
             h *= 2.0;
         }
     }
@@ -140,6 +152,41 @@ pub fn period_upper_bound(sys: &LqSystem, h_min: f64, h_cap: f64) -> Option<f64>
 mod tests {
     use super::super::fixtures::system;
     use super::*;
+
+    /// At a large β and a short check period (β = 9900, α = 1e-4, h = 4e-7: the values `bounds`
+    /// suggests for the example at N = 20) the slow mode's decay per check, h|Re μ| ≈ 5e-11, is
+    /// below what forming Φ = I + O(h) keeps. The rate from D = e^{Fh} − I agrees with the exact
+    /// closed form of the slope-1 loop (`GameLoop`, Φ = I + h(A + B) + h²/2·AB, its excess taken
+    /// from the eigenvalues of h(A + B) + h²/2·AB) to 1e-6 relative, is positive, and the slope-0
+    /// and slope-1 loops are stable from h = 1e-9 up to well past h.
+    #[test]
+    fn short_check_periods_at_large_beta_keep_the_slow_decay() {
+        let m = DMatrix::from_row_slice(3, 3, &[2.0, 0.5, -0.3, 0.4, 1.5, 0.2, 0.1, -0.6, 1.8]);
+        let (alpha, beta, h) = (1e-4, 9900.0, 4e-7);
+        let g = super::super::fixtures::ring3();
+        let sys = LqSystem::new(m.clone(), &g, alpha, beta);
+        let one = DVector::from_element(3, 1.0);
+        let rate = periodic_rate(&sys, &one, h).unwrap();
+        let exact = crate::sampled::lifted::GameLoop::new(&m, &g, alpha, beta)
+            .unwrap()
+            .spectral_radius_excess(h)
+            .unwrap();
+        let exact = -exact.ln_1p() / h;
+        assert!(exact > 0.0, "{exact}");
+        assert!(
+            (rate - exact).abs() <= 1e-6 * exact,
+            "{rate} against {exact}"
+        );
+        for k in [0.0, 1.0] {
+            let slope = DVector::from_element(3, k);
+            let top = first_unstable_period(&sys, &slope, 1e-9, 1e-3);
+            assert!(
+                top.is_none_or(|t| t > 10.0 * h),
+                "slope {k}: unstable from {top:?}"
+            );
+        }
+        assert!(rate_upper_bound(&sys, h) > 0.0);
+    }
 
     /// A² = 0 for the loop with slope 1 (ε̇_x = −αDỹ, ỹ̇ held), so the lifted map has the
     /// closed form Φ(h) = I + h(A + B) + h²/2·AB (A: current z, B: held z).

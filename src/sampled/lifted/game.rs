@@ -94,16 +94,8 @@ impl GameLoop {
     /// h|Re μ| of a slow mode in the rounding of 1 (seen: a spurious crossing at h ≈ 1e-8 with
     /// β‖H‖ ≈ 1e6).
     pub fn spectral_radius_excess(&self, h: f64) -> Option<f64> {
-        let k = &self.sum + &self.product * (0.5 * h);
-        let mu = complex_eigenvalues(&k)?;
-        Some(
-            mu.iter()
-                .map(|m| {
-                    let one_plus = ((1.0 + h * m.re).powi(2) + (h * m.im).powi(2)).sqrt();
-                    h * (2.0 * m.re + h * m.norm_sqr()) / (one_plus + 1.0)
-                })
-                .fold(f64::NEG_INFINITY, f64::max),
-        )
+        let k = (&self.sum + &self.product * (0.5 * h)) * h;
+        super::identity_plus_excess(&k)
     }
 
     /// The layout of z.

@@ -58,6 +58,58 @@ pub fn lifted_map(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> Option<DMatrix<
     phi.iter().all(|v| v.is_finite()).then_some(phi)
 }
 
+/// e^X − I, without forming e^X: for a small ‖X‖ (the flow of a short check period) e^X = I + O(X)
+/// and subtracting I afterwards loses the decay of a slow mode in the rounding of 1. Scaling and
+/// squaring on D = e^X − I itself: Y = X/2^s with ‖Y‖₁ ≤ 1/64, D(Y) by its Taylor polynomial of
+/// degree 8 (Horner; the remainder is below 3e-22‖Y‖, relative), then s times
+/// D(2Y) = (I + D)² − I = 2D + D². `None` when an entry of X is not finite.
+pub fn expm1(x: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    if !x.iter().all(|v| v.is_finite()) || !x.is_square() {
+        return None;
+    }
+    let n = x.nrows();
+    let norm1 = (0..n)
+        .map(|c| x.column(c).iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let squarings = if norm1 > 1.0 / 64.0 {
+        (norm1 * 64.0).log2().ceil() as i32
+    } else {
+        0
+    };
+    if squarings > 1000 {
+        return None;
+    }
+    let y = x * 2f64.powi(-squarings);
+    const DEGREE: usize = 8;
+    // T = I + Y/2 (I + Y/3 (… (I + Y/DEGREE))), D = Y T
+    let mut t = DMatrix::<f64>::identity(n, n) + &y * (1.0 / DEGREE as f64);
+    for k in (2..DEGREE).rev() {
+        t = &y * &t * (1.0 / k as f64);
+        for p in 0..n {
+            t[(p, p)] += 1.0;
+        }
+    }
+    let mut d = &y * &t;
+    for _ in 0..squarings {
+        d = &d * 2.0 + &d * &d;
+    }
+    d.iter().all(|v| v.is_finite()).then_some(d)
+}
+
+/// ρ(I + D) − 1 without cancellation: the eigenvalues of I + D are 1 + ν (ν those of D), and
+/// |1 + ν| − 1 = (2 Re ν + |ν|²)/(|1 + ν| + 1). `None` when the eigenvalues of D are not computed.
+pub fn identity_plus_excess(d: &DMatrix<f64>) -> Option<f64> {
+    let nu = complex_eigenvalues(d)?;
+    Some(
+        nu.iter()
+            .map(|v| {
+                let one_plus = ((1.0 + v.re).powi(2) + v.im.powi(2)).sqrt();
+                (2.0 * v.re + v.norm_sqr()) / (one_plus + 1.0)
+            })
+            .fold(f64::NEG_INFINITY, f64::max),
+    )
+}
+
 /// ρ(Φ) = max |λ(Φ)|, by the real Schur form. `None` when the QR iteration does not converge or
 /// an entry is not finite.
 pub fn spectral_radius(m: &DMatrix<f64>) -> Option<f64> {
