@@ -211,6 +211,50 @@ fn the_block_rate_is_never_below_the_corrected_theorems() {
     assert!(compared >= 3, "only {compared} of 4 games certified");
 }
 
+/// The example's game scaled to 20 players (`proofs/data/sa20.toml`, from `gen_sa.py`), at the
+/// α, β, σ_i and check period `bounds` suggests for it (at the example's own α = 0.14, β = 1.5
+/// the corrected theorem fails and has no k_v): the corrected theorem holds there, and the
+/// block certificate's rate γ of ‖z(t)‖ is at least 10 times the theorem's k_v (issue #14; k_v
+/// is V's rate, so this is 20 times its rate k_v/2 for a norm), below the slope-0/1 loops'
+/// bound. Measured when written: γ = 9.90e-5, k_v = 7.55e-7 (131 k_v), bound 1.1e-4.
+#[test]
+fn the_example_scaled_to_twenty_players_beats_the_corrected_theorem_tenfold() {
+    use nse_check::audit::{bounds, BoundsOptions};
+    use nse_check::config::Problem;
+    use nse_check::lyapunov::PStrategy;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("proofs/data/sa20.toml");
+    let p = Problem::from_path(&path).unwrap();
+    assert_eq!(p.players(), 20);
+    let b = bounds(&p, &BoundsOptions::new(PStrategy::Lyap, 1e-3).unwrap()).unwrap();
+    assert!(
+        b.corrected.admissible,
+        "the corrected theorem fails on sa20"
+    );
+    let k_v = b.corrected.k_v.unwrap();
+    let r = certify(
+        &p,
+        &CertifyOptions {
+            mode: CertifyMode::Continuous,
+            structure: WStructure::Block,
+            simulations: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(r.verified, "{:?}", r.rate_result.evidence);
+    let rate = r.rate.unwrap();
+    let ub = r.rate_result.rate_upper_bound;
+    assert!(rate <= ub * (1.0 + 1e-9), "rate {rate} > bound {ub}");
+    eprintln!(
+        "sa20: block rate {rate:.4e}, corrected k_v {k_v:.4e}, ratio {:.1}, bound {ub:.4e}",
+        rate / k_v
+    );
+    assert!(
+        rate >= 10.0 * k_v,
+        "block rate {rate} below 10 × the corrected theorem's k_v = {k_v}"
+    );
+}
+
 /// `certify --mode continuous` on 20 players picks the block certificate by itself (`auto`):
 /// verified, below the linearised rate, and not far from it (0.0895 against 0.1203 when this
 /// test was written, where the star LMI needs 380 s and 8.4 GB, proofs/certify.md §9).
