@@ -61,7 +61,8 @@ fn excess_of(e1: &DMatrix<f64>, nz: usize) -> Option<f64> {
 }
 
 /// The decay rate −ln ρ(Φ_k(h))/h of the periodic loop with slopes k (per unit time), computed
-/// as −ln(1 + (ρ − 1))/h with ρ − 1 free of cancellation ([`excess_of`]).
+/// as −ln(1 + (ρ − 1))/h with ρ − 1 free of cancellation (from the eigenvalues of D = e^{Fh} − I,
+/// [`crate::sampled::lifted::identity_plus_excess`]).
 pub fn periodic_rate(sys: &LqSystem, slope: &DVector<f64>, h: f64) -> Option<f64> {
     let nz = SampledLayout { n: sys.n }.nz();
     let d = crate::sampled::lifted::expm1(&(flow_matrix(sys, slope) * h))?;
@@ -72,7 +73,7 @@ pub fn periodic_rate(sys: &LqSystem, slope: &DVector<f64>, h: f64) -> Option<f64
 /// (ρ(Φ_k(h)) ≥ 1), searched on the grid h_0 · 2^(i/4) up to `h_cap` and refined by bisection to
 /// 0.1 %: a floating-point estimate (a grid can step over a short unstable window) that only
 /// bounds where a search looks. `Some(0)` when ρ ≥ 1 already at h_0 = `h_min`; `None` when
-/// stable on the whole grid. Every ρ − 1 is taken from D = e^{F h} − I ([`excess_of`]); the grid
+/// stable on the whole grid. Every ρ − 1 is taken from D = e^{F h} − I, never from e^{F h}; the grid
 /// doubles h by D(2h) = 2D + D², without forming e^{F h}.
 pub fn first_unstable_period(
     sys: &LqSystem,
