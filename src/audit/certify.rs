@@ -141,8 +141,9 @@ fn search_status(
 ) -> String {
     let solves = rs.solves + sigma.map_or(0, |s| s.solves) + period.map_or(0, |p| p.solves);
     let mut line = format!(
-        "certify: {solves} SDP solve{} (two at a time); rate ",
-        if solves == 1 { "" } else { "s" }
+        "certify: {solves} SDP solve{} ({}); rate ",
+        if solves == 1 { "" } else { "s" },
+        crate::certify::at_once_words(search::Search::solves_at_once(rs))
     );
     line += &if rs.best.is_some() {
         format!("{} verified, not above {}", fmt_num(rs.lo), fmt_num(rs.hi))

@@ -272,7 +272,14 @@ mod solve {
         for k in 0..red.s_pairs.len() {
             c[red.s(k)] = 1.0 / (n * n) as f64;
         }
-        let solver = sdp::run(&c, &amat, &bld.b, &bld.cones, depth)?;
+        let solver = sdp::run(
+            &c,
+            &amat,
+            &bld.b,
+            &bld.cones,
+            depth,
+            sdp::solver_threads(cp),
+        )?;
         let sol = &solver.solution;
         let xr = &sol.x;
         let p0 = DMatrix::from_fn(n, n, |a, b| xr[red.p0(a, b)]);

@@ -184,7 +184,8 @@ pub struct RateResult {
     pub rate_upper_bound: f64,
     /// SDP solves of the rate search (each one or two Clarabel runs).
     pub sdp_solves: usize,
-    /// Clarabel's seconds summed over those solves (they run two at a time).
+    /// Clarabel's seconds summed over those solves (two at a time, or one at a time for large
+    /// SDPs: [`CertProblem::solves_at_once`]).
     pub solver_seconds: f64,
     /// Evidence of the best verified γ, or of the first failure.
     pub evidence: Option<Evidence>,
@@ -395,6 +396,16 @@ pub fn cert_problem(
 }
 
 pub use search::{PERIOD_RTOL, SIGMA_SCALE_RTOL};
+
+/// How the solves ran, for reports: "two at a time", or "one at a time, two threads each" for
+/// large SDPs ([`CertProblem::solves_at_once`]).
+pub fn at_once_words(solves_at_once: usize) -> &'static str {
+    if solves_at_once >= 2 {
+        "two at a time"
+    } else {
+        "one at a time, two threads each"
+    }
+}
 
 /// `certify`'s options as the size estimate sees them.
 pub fn workload(

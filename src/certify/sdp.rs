@@ -218,7 +218,10 @@ pub const EARLY_STOP_SCALED_RESIDUAL: f64 = 0.5;
 
 /// Solver settings: quiet, faer's supernodal LDL, Clarabel's chordal decomposition; iterative
 /// refinement only for [`SolveDepth::Converged`].
-fn settings(depth: SolveDepth) -> Result<clarabel::solver::DefaultSettings<f64>, String> {
+fn settings(
+    depth: SolveDepth,
+    threads: usize,
+) -> Result<clarabel::solver::DefaultSettings<f64>, String> {
     DefaultSettingsBuilder::<f64>::default()
         .verbose(std::env::var_os("NSE_SDP_VERBOSE").is_some())
         .max_iter(200)
@@ -229,10 +232,11 @@ fn settings(depth: SolveDepth) -> Result<clarabel::solver::DefaultSettings<f64>,
         .tol_feas(1e-7)
         .iterative_refinement_enable(depth == SolveDepth::Converged)
         .direct_solve_method("faer".to_string())
-        // one thread per solve: `certify` runs two solves at once (search::PROBES_PER_ROUND),
-        // and faer's own threads gain nothing on these KKT systems (measured: 2 threads for one
-        // solve were slower than 1); also keeps every solve's arithmetic the same on any machine
-        .max_threads(1)
+        // one thread per solve while `certify` runs two solves at once (search::PROBES_PER_ROUND:
+        // faer's threads gained nothing on small KKT systems, measured), two for a large SDP
+        // solved alone (CertProblem::solves_at_once); a count fixed by the problem, never by
+        // the machine, so every solve's arithmetic is the same on any machine
+        .max_threads(threads as u32)
         .chordal_decomposition_enable(true)
         .chordal_decomposition_merge_method(
             std::env::var("NSE_CHORDAL_MERGE").unwrap_or_else(|_| "clique_graph".into()),
@@ -262,11 +266,12 @@ fn single_threaded_blas() {
 
 /// Solves the feasibility SDP at rate γ. `Err` only when the problem could not be set up.
 pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutcome, CertifyError> {
+    let threads = solver_threads(cp);
     if let super::LmiKind::SampledBlock(b) = &cp.lmi {
-        return super::sampled::block::solve(&cp.sys, b, gamma, depth);
+        return super::sampled::block::solve(&cp.sys, b, gamma, depth, threads);
     }
     if let super::LmiKind::SampledBlockEvent(b) = &cp.lmi {
-        return super::sampled::block_event::solve(&cp.sys, b, gamma, depth);
+        return super::sampled::block_event::solve(&cp.sys, b, gamma, depth, threads);
     }
     if cp.structure() == WStructure::Block {
         return super::block::solve(cp, gamma, depth);
@@ -306,23 +311,31 @@ pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutco
     cones.push(SupportedConeT::NonnegativeConeT(nonneg.len()));
     let a = CscMatrix::new_from_triplets(m, nvar, rows, cols, vals);
     let c = cp.objective();
-    let solver = run(&c, &a, &b, &cones, depth)?;
+    let solver = run(&c, &a, &b, &cones, depth, threads)?;
     let sol = &solver.solution;
     Ok(SdpOutcome::of(sol, sol.x.clone()))
 }
 
+/// Threads of one solve of `cp`: one while two solves run at once, [`search::PROBES_PER_ROUND`]
+/// when `cp`'s SDPs are solved one at a time ([`CertProblem::solves_at_once`]).
+pub(crate) fn solver_threads(cp: &CertProblem) -> usize {
+    super::search::PROBES_PER_ROUND / cp.solves_at_once().max(1)
+}
+
 /// Sets up and runs Clarabel on min cᵀx s.t. A x + s = b, s ∈ `cones` (no quadratic term), with
-/// the settings and stopping rule of `depth`; a panic inside Clarabel is a solver failure.
+/// the settings and stopping rule of `depth` and `threads` threads for faer's factorisation; a
+/// panic inside Clarabel is a solver failure.
 pub(crate) fn run(
     c: &[f64],
     a: &CscMatrix<f64>,
     b: &[f64],
     cones: &[SupportedConeT<f64>],
     depth: SolveDepth,
+    threads: usize,
 ) -> Result<DefaultSolver<f64>, CertifyError> {
     single_threaded_blas();
     let p = CscMatrix::<f64>::zeros((a.n, a.n));
-    let settings = settings(depth).map_err(CertifyError::Solver)?;
+    let settings = settings(depth, threads.max(1)).map_err(CertifyError::Solver)?;
     let mut solver = DefaultSolver::new(&p, c, a, b, cones, settings)
         .map_err(|e| CertifyError::Solver(e.to_string()))?;
     if depth == SolveDepth::FirstFeasible {

@@ -211,7 +211,27 @@ pub enum CertifyStructure {
     },
 }
 
+/// From this lower bound of one solve's KKT bytes ([`CertifyWork::solver_lower_bound`]) on,
+/// `certify` solves its SDPs one at a time, each with two solver threads, instead of two at once
+/// on one thread each: the peak memory halves (measured on `proofs/data/g20.toml`, event block,
+/// one solve: 2.04 GB on one thread in 49.0 s, on two threads 40.7 s, the same memory), and the
+/// searches lose little (two sequential probes narrow a bracket 4×, two at once 3×). Below it
+/// (the block certificates up to N = 16 in event mode, 20 in periodic mode and 50 in
+/// continuous mode, the star LMI up to N = 9) two solves run at once.
+pub const SOLVE_ALONE_FROM_BYTES: f64 = 256.0 * 1024.0 * 1024.0;
+
 impl CertifyWork {
+    /// SDP solves `certify` runs at once: 2, or 1 from [`SOLVE_ALONE_FROM_BYTES`] on. Depends on
+    /// the problem's size only (never on the machine), so the probes, hence the rates, are the
+    /// same everywhere.
+    pub fn solves_at_once(&self, n: usize) -> usize {
+        if self.solver_lower_bound(n) >= SOLVE_ALONE_FROM_BYTES {
+            1
+        } else {
+            2
+        }
+    }
+
     /// Bytes of the lower bound of Clarabel's KKT system for one solve (see the module doc).
     pub fn solver_lower_bound(&self, n: usize) -> f64 {
         let n = n as f64;
@@ -381,8 +401,8 @@ pub fn estimate(sizes: &Sizes, work: &Workload) -> Estimate {
                 word * (n3 + nz * nz + 6.0 * d * d),
                 format!("the LMI of size {} and its verification", fmt_count(d)),
             ));
-            // two probes per round are solved at once
-            let solves = threads.min(2.0);
+            // two probes per round are solved at once, or one (CertifyWork::solves_at_once)
+            let solves = threads.min(c.solves_at_once(sizes.players) as f64);
             parts.push((
                 solves * c.solver_lower_bound(sizes.players),
                 format!("Clarabel's KKT systems of {solves} solves at once, counted from below"),
@@ -548,6 +568,39 @@ mod tests {
             structure,
             clock_segments: 1,
         }
+    }
+
+    /// Large SDPs are solved one at a time (each on two threads), the rest two at once; the
+    /// thresholds quoted in [`SOLVE_ALONE_FROM_BYTES`]'s doc.
+    #[test]
+    fn large_sdps_are_solved_one_at_a_time() {
+        let block = |mode| certify(mode, CertifyStructure::Block);
+        let event = block(CertifyLoop::Event);
+        assert_eq!(event.solves_at_once(10), 2);
+        assert_eq!(event.solves_at_once(16), 2);
+        assert_eq!(event.solves_at_once(17), 1);
+        // proofs/data/g20.toml: 5.3 GB with two solves at once
+        assert_eq!(event.solves_at_once(20), 1);
+        assert_eq!(block(CertifyLoop::Periodic).solves_at_once(20), 2);
+        assert_eq!(block(CertifyLoop::Continuous).solves_at_once(50), 2);
+        assert_eq!(block(CertifyLoop::Continuous).solves_at_once(60), 1);
+        let star = certify(CertifyLoop::Event, CertifyStructure::Star);
+        assert_eq!(star.solves_at_once(9), 2);
+        assert_eq!(star.solves_at_once(12), 1);
+        // the memory estimate counts the solves that run at once
+        let sizes = Sizes {
+            players: 20,
+            text_bytes: 0,
+            linear_quadratic: true,
+            simulation: None,
+        };
+        let e = estimate(&sizes, &Workload::Certify(event));
+        assert!(
+            e.bytes < 1.5 * event.solver_lower_bound(20),
+            "{} {}",
+            e.bytes,
+            e.detail
+        );
     }
 
     #[test]

@@ -93,10 +93,13 @@ pub fn render_certify(r: &CertifyReport) -> String {
         },
         fmt_num(rr.rate_upper_bound)
     );
+    let at_once = crate::certify::at_once_words(
+        crate::certify::workload(r.mode, r.structure, r.clock_segments).solves_at_once(r.players),
+    );
     let _ = match r.sigma_scale_solves {
         Some(k) => writeln!(
             out,
-            "  SDP solves: {} for the rate, {} for the sigma scale (two at a time; solver time {:.1} s + {:.1} s)",
+            "  SDP solves: {} for the rate, {} for the sigma scale ({at_once}; solver time {:.1} s + {:.1} s)",
             rr.sdp_solves,
             k,
             rr.solver_seconds,
@@ -104,7 +107,7 @@ pub fn render_certify(r: &CertifyReport) -> String {
         ),
         None => writeln!(
             out,
-            "  SDP solves: {} (two at a time; solver time {:.1} s)",
+            "  SDP solves: {} ({at_once}; solver time {:.1} s)",
             rr.sdp_solves, rr.solver_seconds
         ),
     };

@@ -273,6 +273,30 @@ impl CertProblem {
         }
     }
 
+    /// This problem's size as the memory estimate sees it.
+    pub fn workload(&self) -> crate::config::limits::CertifyWork {
+        let (mode, segments) = match &self.lmi {
+            LmiKind::Continuous { .. } => (super::CertifyMode::Continuous, 1),
+            LmiKind::Sampled(s) => (
+                if s.law.is_event() {
+                    super::CertifyMode::Event
+                } else {
+                    super::CertifyMode::Periodic
+                },
+                s.vars.segments,
+            ),
+            LmiKind::SampledBlock(b) => (super::CertifyMode::Periodic, b.segments),
+            LmiKind::SampledBlockEvent(b) => (super::CertifyMode::Event, b.segments),
+        };
+        super::workload(mode, self.structure(), Some(segments))
+    }
+
+    /// SDP solves of this problem run at once (2, or 1 for large SDPs, each then on two solver
+    /// threads): [`crate::config::limits::CertifyWork::solves_at_once`].
+    pub fn solves_at_once(&self) -> usize {
+        self.workload().solves_at_once(self.sys.n)
+    }
+
     /// The pattern of the Lyapunov matrix.
     pub fn structure(&self) -> WStructure {
         match &self.lmi {

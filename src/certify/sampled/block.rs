@@ -644,6 +644,7 @@ mod solve {
         lmi: &BlockSampledLmi,
         gamma: f64,
         depth: SolveDepth,
+        threads: usize,
     ) -> Result<SdpOutcome, CertifyError> {
         let n = sys.n;
         let k = lmi.segments;
@@ -744,7 +745,7 @@ mod solve {
         for (v, s) in c.iter_mut().zip(&bld.scale) {
             *v *= s;
         }
-        let solver = sdp::run(&c, &amat, &bld.b, &bld.cones, depth)?;
+        let solver = sdp::run(&c, &amat, &bld.b, &bld.cones, depth, threads)?;
         let sol = &solver.solution;
         let x = sol.x[..len]
             .iter()
@@ -955,7 +956,7 @@ mod tests {
         let lmi = BlockSampledLmi::new(&sys, h, 1);
         let cp = crate::certify::CertProblem::sampled_block(sys.clone(), h, 1, 10.0, vec![1.0; 5]);
         for gamma in [0.0, 0.02] {
-            let out = solve(&sys, &lmi, gamma, SolveDepth::Converged).unwrap();
+            let out = solve(&sys, &lmi, gamma, SolveDepth::Converged, 1).unwrap();
             let ev = crate::certify::verify_solution(&cp, &out.x, gamma);
             assert!(ev.verified, "γ = {gamma}: {:?}", ev.failure);
         }
@@ -965,7 +966,7 @@ mod tests {
                 crate::certify::sampled::periodic_rate(&sys, &DVector::from_element(sys.n, k), h)
             })
             .fold(f64::INFINITY, f64::min);
-        let out = solve(&sys, &lmi, 1.05 * ub, SolveDepth::Converged).unwrap();
+        let out = solve(&sys, &lmi, 1.05 * ub, SolveDepth::Converged, 1).unwrap();
         assert!(!crate::certify::verify_solution(&cp, &out.x, 1.05 * ub).verified);
     }
 }

@@ -692,6 +692,7 @@ mod solve {
         lmi: &BlockEventLmi,
         gamma: f64,
         depth: SolveDepth,
+        threads: usize,
     ) -> Result<SdpOutcome, CertifyError> {
         let n = sys.n;
         let lay = lmi.lay;
@@ -827,7 +828,7 @@ mod solve {
         for (v, s) in c.iter_mut().zip(&bld.scale) {
             *v *= s;
         }
-        let solver = sdp::run(&c, &amat, &bld.b, &bld.cones, depth)?;
+        let solver = sdp::run(&c, &amat, &bld.b, &bld.cones, depth, threads)?;
         let sol = &solver.solution;
         let x = sol.x[..len]
             .iter()

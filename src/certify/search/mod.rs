@@ -5,8 +5,11 @@
 //!
 //! Determinism: which probes a round solves depends only on the results of earlier rounds, never
 //! on which solve finishes first or on the number of threads (the round size is a constant, not
-//! the core count), so the same input gives the same rates on any machine. Each SDP runs on one
-//! thread (`sdp::settings`: faer sequential, OpenBLAS single-threaded).
+//! the core count: [`PROBES_PER_ROUND`], or 1 for SDPs large enough that two at once would
+//! double a peak of gigabytes, decided from the problem's size alone by
+//! [`CertProblem::solves_at_once`]), so the same input gives the same rates on any machine. Each
+//! SDP runs on one thread, or on two when it is solved alone (`sdp::settings`: faer's
+//! factorisation; OpenBLAS single-threaded).
 //!
 //! Every verified probe is first extended ([`extend_rate`], [`extend_sigma`]): the same
 //! (W, λ, τ) is checked again, a posteriori and rigorously, at the largest γ (or s) it still
@@ -55,13 +58,16 @@ pub trait Search: Sync {
     fn refining_probes(&self, slots: usize) -> Vec<f64>;
     /// Solves one probe (called concurrently).
     fn solve(&self, point: f64) -> Result<ProbeOutcome, Error>;
+    /// How many of this search's probes are solved at once ([`CertProblem::solves_at_once`]).
+    fn solves_at_once(&self) -> usize;
     /// Records the outcomes of a round, in the order of `next_probes`.
     fn record(&mut self, outcomes: Vec<(f64, ProbeOutcome)>);
 }
 
 /// Runs rounds until every search is finished, or `max_rounds`. In a round the active searches
-/// share [`PROBES_PER_ROUND`] slots (earlier searches get the remainder); all probes of the
-/// round are solved concurrently, and their outcomes recorded in a fixed order.
+/// share [`PROBES_PER_ROUND`] slots (earlier searches get the remainder), or one slot when a
+/// search's SDPs are solved one at a time ([`Search::solves_at_once`]); all probes of the round
+/// are solved concurrently, and their outcomes recorded in a fixed order.
 /// Returns whether any probe was solved.
 pub fn run_rounds(
     searches: &mut [&mut dyn Search],
@@ -75,6 +81,11 @@ pub fn run_rounds(
         let wanting: Vec<usize> = (0..searches.len())
             .filter(|&i| !searches[i].next_probes(PROBES_PER_ROUND).is_empty())
             .collect();
+        let slots = wanting
+            .iter()
+            .map(|&i| searches[i].solves_at_once())
+            .fold(PROBES_PER_ROUND, usize::min)
+            .max(1);
         if wanting.is_empty() {
             break;
         }
@@ -83,11 +94,13 @@ pub fn run_rounds(
         // slots to the others, in order: first to what they need, then to refine any bracket
         let mut plan: Vec<(usize, Vec<f64>)> = Vec::new();
         for (k, &i) in wanting.iter().enumerate() {
-            let share = PROBES_PER_ROUND / wanting.len()
-                + usize::from(k < PROBES_PER_ROUND % wanting.len());
-            plan.push((i, searches[i].next_probes(share.max(1))));
+            let share = slots / wanting.len() + usize::from(k < slots % wanting.len());
+            // every wanting search gets a probe, except that a round of one solve (large SDPs)
+            // serves the searches in order
+            let share = if slots == 1 && k > 0 { 0 } else { share.max(1) };
+            plan.push((i, searches[i].next_probes(share)));
         }
-        let mut spare = PROBES_PER_ROUND.saturating_sub(plan.iter().map(|p| p.1.len()).sum());
+        let mut spare = slots.saturating_sub(plan.iter().map(|p| p.1.len()).sum());
         for refine in [false, true] {
             for i in 0..searches.len() {
                 if spare == 0 {

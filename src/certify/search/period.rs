@@ -75,6 +75,9 @@ pub struct PeriodSearch<'a> {
     pub upper_bound: Option<f64>,
     /// The verification at lo (`None` when lo is the configured h, verified by the rate search).
     pub best: Option<Evidence>,
+    /// [`CertProblem::solves_at_once`] of the problems (at the configured h; the size depends on
+    /// h only through the clock segments, which the search fixes).
+    at_once: usize,
     pub solves: usize,
     pub solver_seconds: f64,
 }
@@ -109,6 +112,7 @@ impl<'a> PeriodSearch<'a> {
             },
             upper_bound,
             best,
+            at_once: cp_at(start).solves_at_once(),
             solves: 0,
             solver_seconds: 0.0,
         };
@@ -161,6 +165,10 @@ impl Search for PeriodSearch<'_> {
 
     fn solve(&self, h: f64) -> Result<ProbeOutcome, Error> {
         crate::certify::attempt_with_point(&(self.cp_at)(h), 0.0)
+    }
+
+    fn solves_at_once(&self) -> usize {
+        self.at_once
     }
 
     fn record(&mut self, outcomes: Vec<(f64, ProbeOutcome)>) {

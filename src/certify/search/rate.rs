@@ -144,6 +144,10 @@ impl Search for RateSearch<'_> {
         crate::certify::attempt_with_point(self.cp, gamma)
     }
 
+    fn solves_at_once(&self) -> usize {
+        self.cp.solves_at_once()
+    }
+
     fn record(&mut self, outcomes: Vec<(f64, ProbeOutcome)>) {
         for (gamma, out) in outcomes {
             self.solves += 1;

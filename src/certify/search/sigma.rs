@@ -57,6 +57,8 @@ pub struct SigmaSearch<'a> {
     cp_at: &'a (dyn Fn(f64) -> CertProblem + Sync),
     /// Largest verified scale (lo) and smallest failed scale above it (hi).
     bracket: ScaleBracket,
+    /// [`CertProblem::solves_at_once`] of the problems (their size does not depend on s).
+    at_once: usize,
     pub solves: usize,
     pub solver_seconds: f64,
 }
@@ -77,6 +79,7 @@ impl<'a> SigmaSearch<'a> {
                 ceiling: SIGMA_SCALE_MAX,
                 floor: SIGMA_SCALE_MIN,
             },
+            at_once: cp_at(1.0).solves_at_once(),
             solves: 0,
             solver_seconds: 0.0,
         }
@@ -110,6 +113,10 @@ impl Search for SigmaSearch<'_> {
 
     fn solve(&self, s: f64) -> Result<ProbeOutcome, Error> {
         crate::certify::attempt_with_point(&(self.cp_at)(s), 0.0)
+    }
+
+    fn solves_at_once(&self) -> usize {
+        self.at_once
     }
 
     fn record(&mut self, outcomes: Vec<(f64, ProbeOutcome)>) {
