@@ -542,7 +542,7 @@ fn certify_at_thirty_players_in_event_mode_is_refused_from_its_sizes() {
             "--max-memory",
             "12G",
         ],
-        &["needs about", "Clarabel's KKT systems", "--max-memory"],
+        &["needs about", "Clarabel's KKT system", "--max-memory"],
     );
     assert!(started.elapsed().as_secs() < 10, "{:?}", started.elapsed());
 }

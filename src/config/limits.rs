@@ -405,7 +405,11 @@ pub fn estimate(sizes: &Sizes, work: &Workload) -> Estimate {
             let solves = threads.min(c.solves_at_once(sizes.players) as f64);
             parts.push((
                 solves * c.solver_lower_bound(sizes.players),
-                format!("Clarabel's KKT systems of {solves} solves at once, counted from below"),
+                if solves == 1.0 {
+                    "Clarabel's KKT system of one solve at a time, counted from below".to_string()
+                } else {
+                    format!("Clarabel's KKT systems of {solves} solves at once, counted from below")
+                },
             ));
         }
         Workload::Simulate {
