@@ -107,6 +107,10 @@ mod with_sdp {
         assert!(rate <= lin * (1.0 + 1e-9), "rate {rate} > linearised {lin}");
         assert!(rate <= sim + 1e-3, "rate {rate} > simulated {sim}");
         assert_eq!(r.comparison.theorem1_admissible, Some(false));
+        // nor does the corrected theorem hold there: no rate, and the reason says so
+        assert_eq!(r.comparison.theorem1_corrected_rate, None);
+        let why = r.comparison.theorem1_corrected_reason.as_deref().unwrap();
+        assert!(why.contains("does not hold"), "{why}");
         assert!(r.time_to_epsilon.unwrap() > 0.0);
         assert_eq!(r.exit_code(), 0);
     }

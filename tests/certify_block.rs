@@ -253,6 +253,13 @@ fn the_example_scaled_to_twenty_players_beats_the_corrected_theorem_tenfold() {
         rate >= 10.0 * k_v,
         "block rate {rate} below 10 × the corrected theorem's k_v = {k_v}"
     );
+    // the report puts the theorem's rate for ‖z‖ beside the certificate's
+    assert_eq!(r.comparison.theorem1_corrected_rate, Some(0.5 * k_v));
+    assert_eq!(r.comparison.theorem1_corrected_reason, None);
+    // and, for the loop as run (event law, checks every 4e-7), the sampled theorem's k_v(h)/2:
+    // the guarantee that holds there when the sampled SDPs do not solve (proofs/certify.md §11)
+    let k_v_h = b.sampled.k_v.unwrap();
+    assert!(b.sampled.holds && k_v_h > 0.0);
 }
 
 /// `certify --mode continuous` on 20 players picks the block certificate by itself (`auto`):

@@ -11,6 +11,8 @@ use nse_check::config::Problem;
 use nse_check::game::PseudoGradient;
 use std::path::Path;
 
+mod common;
+
 /// A small LQ game with an interior NE x* = (3, 5, 7) in [0, 10]³ on the ring 1 → 2 → 3 → 1
 /// with the chord 1 → 3; `check_period` and `trigger` for the simulator.
 fn small_game(check_period: f64, trigger: &str) -> Problem {
@@ -666,4 +668,63 @@ fn event_block_certificates_are_sound_on_random_games() {
         2 * silent_runs >= runs,
         "only {silent_runs} of {runs} runs were silent at some check"
     );
+}
+
+/// The sampled-data witness of issue #10 (`common::files::SAMPLED_WITNESS`, β = 50,
+/// σ_i = 1e-6/d_in) checked every 5e-4, where the corrected theorem with checks every h holds
+/// (h_max = 6.25e-4): `certify` in event mode puts the sampled theorem's k_v(h)/2 (its rate for
+/// ‖z‖ on the same loop, the same number `bounds` reports as `sampled.k_v`) beside its own
+/// rate, and the certified rate is not below it (issue #14: measured 9.76e-4 against 2.73e-4).
+#[test]
+fn the_corrected_theorem_checked_every_h_is_compared_on_the_same_loop() {
+    use nse_check::audit::{bounds, BoundsOptions};
+    use nse_check::lyapunov::PStrategy;
+    let text = common::files::SAMPLED_WITNESS.replace(
+        "seed = 1\n",
+        "seed = 1\ncheck_period = 0.0005\nstep = 0.0005\n",
+    );
+    let p = Problem::from_toml_str(&text).unwrap();
+    let b = bounds(&p, &BoundsOptions::new(PStrategy::Lyap, 1e-3).unwrap()).unwrap();
+    assert!(b.sampled.holds, "{:?}", b.sampled.reason);
+    let k_v_h = b.sampled.k_v.unwrap();
+    let r = certify(
+        &p,
+        &CertifyOptions {
+            mode: CertifyMode::Event,
+            bisection_steps: 2,
+            sigma_scale: false,
+            period_search: false,
+            simulations: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(r.verified, "{:?}", r.rate_result.evidence);
+    let theorem = r.comparison.theorem1_corrected_rate.unwrap();
+    assert!(
+        (theorem - 0.5 * k_v_h).abs() <= 1e-12 * k_v_h,
+        "{theorem} against k_v(h)/2 = {}",
+        0.5 * k_v_h
+    );
+    let rate = r.rate.unwrap();
+    assert!(
+        rate >= theorem,
+        "certified {rate} below the theorem's {theorem}"
+    );
+    // at a check period above the sampled theorem's h_max the comparison says why it is empty
+    let slow = certify(
+        &Problem::from_toml_str(&text.replace("0.0005", "0.0025")).unwrap(),
+        &CertifyOptions {
+            mode: CertifyMode::Event,
+            bisection_steps: 0,
+            sigma_scale: false,
+            period_search: false,
+            simulations: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(slow.comparison.theorem1_corrected_rate, None);
+    let why = slow.comparison.theorem1_corrected_reason.unwrap();
+    assert!(why.contains("above h_max"), "{why}");
 }

@@ -259,6 +259,13 @@ pub struct Comparison {
     pub simulator_configured_law: Option<TriggerKind>,
     /// Theorem 1 as published covers the configured parameters.
     pub theorem1_admissible: Option<bool>,
+    /// The corrected Theorem 1's rate for ‖z‖ on the loop this certificate covers: k_v/2 (V is a
+    /// positive definite quadratic form in (ε_x, ε_y) plus δ terms, decaying at k_v) with
+    /// continuous monitoring in continuous mode; k_v(h)/2 of the sampled theorem
+    /// (proofs/sampled.md) at the certificate's check period and law in periodic and event mode.
+    /// `null` with `theorem1_corrected_reason` when the theorem does not hold there.
+    pub theorem1_corrected_rate: Option<f64>,
+    pub theorem1_corrected_reason: Option<String>,
     pub notes: Vec<String>,
 }
 
@@ -611,6 +618,11 @@ fn compare(
     let mut notes = Vec::new();
     let theorems = super::theorems(problem).ok();
     let theorem1_admissible = theorems.as_ref().map(|t| t.published.admissible);
+    let (theorem1_corrected_rate, theorem1_corrected_reason) =
+        match corrected_rate(cp, theorems.as_ref()) {
+            Ok(r) => (Some(r), None),
+            Err(why) => (None, Some(why)),
+        };
     // x* from the project's VI solver (`nse-check ne`), else the LQ projected iteration
     let solved = crate::equilibrium::solve(&problem.game)
         .ok()
@@ -627,6 +639,8 @@ fn compare(
             simulator_rate_configured_law: None,
             simulator_configured_law: None,
             theorem1_admissible,
+            theorem1_corrected_rate,
+            theorem1_corrected_reason,
             notes,
         };
     };
@@ -663,7 +677,8 @@ fn compare(
     });
     if let Some(h) = horizon.filter(|_| simulations) {
         notes.push(format!(
-            "simulated (continuous): the ODE (x_dyn), (y_dyn) from the file's x0, y0 over [0, {h:.0}] (own RK4), decay of ||z|| fitted on the second half"
+            "simulated (continuous): the ODE (x_dyn), (y_dyn) from the file's x0, y0 over [0, {}] (own RK4), decay of ||z|| fitted on the second half",
+            crate::report::fmt_num(h)
         ));
     }
     let (mut sim_cont, mut sim_conf, mut sim_law) = (None, None, None);
@@ -682,8 +697,8 @@ fn compare(
             sim_conf = run(s.trigger, s.runs);
             sim_law = Some(s.trigger);
             notes.push(format!(
-                "simulator (nse-check simulate): decay of ||x - x*|| fitted over the file's horizon [0, {:.0}], which on slow cases still contains the saturated transient",
-                s.horizon
+                "simulator (nse-check simulate): decay of ||x - x*|| fitted over the file's horizon [0, {}], which on slow cases still contains the saturated transient",
+                crate::report::fmt_num(s.horizon)
             ));
         }
     }
@@ -696,7 +711,42 @@ fn compare(
         simulator_rate_configured_law: sim_conf,
         simulator_configured_law: sim_law,
         theorem1_admissible,
+        theorem1_corrected_rate,
+        theorem1_corrected_reason,
         notes,
+    }
+}
+
+/// The corrected Theorem 1's rate for ‖z‖ on the loop `cp` covers (see
+/// [`Comparison::theorem1_corrected_rate`]), or why there is none.
+fn corrected_rate(
+    cp: &CertProblem,
+    theorems: Option<&crate::theorem::Theorems>,
+) -> Result<f64, String> {
+    use crate::theorem::sampled::{self, CheckPeriod, CheckedLaw, SampledInputs};
+    let t = theorems.ok_or("Lemma 1 was not solved, so no theorem inputs")?;
+    let Some(h) = cp.check_period() else {
+        return t.corrected.k_v.filter(|_| t.corrected.admissible).map(|k| 0.5 * k).ok_or_else(
+            || "the corrected theorem does not hold at these parameters (nse-check bounds says which condition fails)".into(),
+        );
+    };
+    let law = if cp.has_delta_term() {
+        CheckedLaw::EventTriggered
+    } else {
+        CheckedLaw::Periodic { period: None }
+    };
+    let inputs = SampledInputs {
+        norm_h: t.norm_h,
+        law,
+    };
+    let s = sampled::sampled(&t.inputs, &inputs, CheckPeriod::File(h));
+    match s.k_v.filter(|_| s.holds) {
+        Some(k) => Ok(0.5 * k),
+        None => Err(format!(
+            "the corrected theorem with checks every {} does not hold: {}",
+            crate::report::fmt_num(h),
+            s.reason.as_deref().unwrap_or("no rate")
+        )),
     }
 }
 

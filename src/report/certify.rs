@@ -305,6 +305,16 @@ pub fn render_certify(r: &CertifyReport) -> String {
             fmt_opt(c.simulator_rate_configured_law)
         );
     }
+    let _ = writeln!(
+        out,
+        "  corrected Theorem 1         {}   (k_v/2: its rate for ||z|| on this loop{})",
+        fmt_opt(c.theorem1_corrected_rate),
+        match (&c.theorem1_corrected_reason, r.mode.is_sampled()) {
+            (Some(why), _) => format!("; none: {why}"),
+            (None, true) => ", the sampled theorem at this check period".to_string(),
+            (None, false) => ", continuous monitoring".to_string(),
+        }
+    );
     if let Some(t) = c.theorem1_admissible {
         let _ = writeln!(
             out,
