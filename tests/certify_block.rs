@@ -66,6 +66,17 @@ fn game_file(n: usize, seed: u64, alpha: f64, beta: f64) -> String {
     )
 }
 
+/// `certify --mode continuous --structure block` without the comparison simulations.
+fn continuous_block(p: &nse_check::config::Problem) -> nse_check::audit::certify::CertifyReport {
+    let opts = CertifyOptions {
+        mode: CertifyMode::Continuous,
+        structure: WStructure::Block,
+        simulations: false,
+        ..Default::default()
+    };
+    certify(p, &opts).unwrap()
+}
+
 /// Soundness on 32 random games with 2 to 8 players (digraphs of every shape from
 /// `nse_check::testing`): a verified block rate never exceeds the rate of the slope-0 and
 /// slope-1 linear loops (an upper bound of any certificate), never exceeds the star
@@ -85,13 +96,7 @@ fn block_certificates_are_sound_on_random_games() {
     let (mut verified, mut compared) = (0, 0);
     for case in 0..32 {
         let n = 2 + case % 7;
-        let m = DMatrix::from_fn(n, n, |i, j| {
-            if i == j {
-                0.8 + rng.random::<f64>()
-            } else {
-                (rng.random::<f64>() - 0.5) / n as f64
-            }
-        });
+        let m = common::generators::diagonally_dominant_matrix(n, &mut rng);
         let target = DVector::from_fn(n, |_, _| -2.0 + 14.0 * rng.random::<f64>());
         let b = -(&m * &target);
         let alpha = 0.05 + 0.3 * rng.random::<f64>();
@@ -183,16 +188,7 @@ fn the_block_rate_is_never_below_the_corrected_theorems() {
         assert!(t.admissible, "n = {n}: the corrected theorem does not hold");
         let k_v = t.k_v.unwrap();
         let p = Problem::from_toml_str(&text).unwrap();
-        let r = certify(
-            &p,
-            &CertifyOptions {
-                mode: CertifyMode::Continuous,
-                structure: WStructure::Block,
-                simulations: false,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let r = continuous_block(&p);
         let Some(rate) = r.rate.filter(|_| r.verified) else {
             continue;
         };
@@ -231,16 +227,7 @@ fn the_example_scaled_to_twenty_players_beats_the_corrected_theorem_tenfold() {
         "the corrected theorem fails on sa20"
     );
     let k_v = b.corrected.k_v.unwrap();
-    let r = certify(
-        &p,
-        &CertifyOptions {
-            mode: CertifyMode::Continuous,
-            structure: WStructure::Block,
-            simulations: false,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let r = continuous_block(&p);
     assert!(r.verified, "{:?}", r.rate_result.evidence);
     let rate = r.rate.unwrap();
     let ub = r.rate_result.rate_upper_bound;

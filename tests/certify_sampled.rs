@@ -573,13 +573,7 @@ fn event_block_certificates_are_sound_on_random_games() {
     let mut worst: f64 = 0.0;
     for case in 0..32 {
         let n = 2 + case % 7;
-        let m = DMatrix::from_fn(n, n, |i, j| {
-            if i == j {
-                0.8 + rng.random::<f64>()
-            } else {
-                (rng.random::<f64>() - 0.5) / n as f64
-            }
-        });
+        let m = common::generators::diagonally_dominant_matrix(n, &mut rng);
         let x_star = DVector::from_fn(n, |_, _| 10.0 * rng.random::<f64>() - 5.0);
         let x0 = DVector::from_fn(n, |_, _| 20.0 * rng.random::<f64>() - 10.0);
         let alpha = 0.05 + 0.3 * rng.random::<f64>();

@@ -50,6 +50,18 @@ pub fn random_digraph(n: usize, p: f64, seed: u64) -> Digraph {
     Digraph::from_adjacency(a).expect("valid weights")
 }
 
+/// M with diagonal 0.8 + U(0, 1) and off-diagonal U(−½, ½)/n: strictly diagonally dominant,
+/// so M + Mᵀ ≻ 0 (a strongly monotone LQ game), not symmetric.
+pub fn diagonally_dominant_matrix(n: usize, r: &mut ChaCha8Rng) -> DMatrix<f64> {
+    DMatrix::from_fn(n, n, |i, j| {
+        if i == j {
+            0.8 + r.random::<f64>()
+        } else {
+            (r.random::<f64>() - 0.5) / n as f64
+        }
+    })
+}
+
 /// M = G Gᵀ/n + m0 I + s (K − Kᵀ): sym(M) ⪰ m0 I, so μ ≥ m0 > 0.
 pub fn strongly_monotone_matrix(n: usize, m0: f64, skew: f64, r: &mut ChaCha8Rng) -> DMatrix<f64> {
     let g = DMatrix::from_fn(n, n, |_, _| r.random_range(-1.0..1.0));
