@@ -247,6 +247,21 @@ fn the_example_scaled_to_twenty_players_beats_the_corrected_theorem_tenfold() {
     // the guarantee that holds there when the sampled SDPs do not solve (proofs/certify.md §11)
     let k_v_h = b.sampled.k_v.unwrap();
     assert!(b.sampled.holds && k_v_h > 0.0);
+    // with the comparison simulations: the continuous-mode ODE at the comparison's step (0.025)
+    // cannot follow β = 9900, and the report says why its rate is missing instead of a bare null
+    let opts = CertifyOptions {
+        mode: CertifyMode::Continuous,
+        structure: WStructure::Block,
+        bisection_steps: 0,
+        ..Default::default()
+    };
+    let with_sims = certify(&p, &opts).unwrap();
+    assert_eq!(with_sims.comparison.simulated_continuous_rate, None);
+    let notes = with_sims.comparison.notes.join("\n");
+    assert!(
+        notes.contains("no rate, the own RK4 run left the finite range"),
+        "{notes}"
+    );
 }
 
 /// `certify --mode continuous` on 20 players picks the block certificate by itself (`auto`):

@@ -673,7 +673,20 @@ fn compare(
             horizon,
             step,
         );
-        linear::observed_rate(&traj, 1e-9 * traj[0].1.max(1e-300))
+        let rate = linear::observed_rate(&traj, 1e-9 * traj[0].1.max(1e-300));
+        if rate.is_none() {
+            notes.push(if traj.iter().any(|(_, e)| !e.is_finite()) {
+                format!(
+                    "simulated (continuous): no rate, the own RK4 run left the finite range \
+                     (step {} is too long for the loop's fastest mode)",
+                    crate::report::fmt_num(step)
+                )
+            } else {
+                "simulated (continuous): no rate, fewer than 20 samples above the rounding floor"
+                    .to_string()
+            });
+        }
+        rate
     });
     if let Some(h) = horizon.filter(|_| simulations) {
         notes.push(format!(
