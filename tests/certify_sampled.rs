@@ -5,10 +5,11 @@
 use nalgebra::{DMatrix, DVector};
 use nse_check::audit::certify::{certify, CertifyOptions};
 use nse_check::certify::lmi::{LqSystem, WStructure};
-use nse_check::certify::sampled::{spectral_radius, SampledLaw};
+use nse_check::certify::sampled::SampledLaw;
 use nse_check::certify::{attempt, CertProblem, CertifyMode};
 use nse_check::config::Problem;
 use nse_check::game::PseudoGradient;
+use nse_check::sampled::spectral_radius;
 use std::path::Path;
 
 mod common;

@@ -41,7 +41,7 @@ mod periodic;
 pub use blocks::{emit_flow, emit_jump, emit_lyapunov};
 pub use periodic::{
     first_unstable_period, flow_matrix, period_upper_bound, periodic_rate, periodic_transition,
-    rate_upper_bound, spectral_radius,
+    rate_upper_bound,
 };
 
 /// What happens at a check t_k = k h.

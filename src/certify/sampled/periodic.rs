@@ -38,20 +38,6 @@ pub fn periodic_transition(sys: &LqSystem, slope: &DVector<f64>, h: f64) -> DMat
     e.view((0, 0), (nz, nz)).into_owned()
 }
 
-/// ρ(A), by the real Schur form (floating point; for bounds that guide a search or a report,
-/// never part of a proof). `None` when the QR iteration does not converge.
-pub fn spectral_radius(a: &DMatrix<f64>) -> Option<f64> {
-    // the QR iteration can stall at a tolerance near machine epsilon (defective or clustered
-    // eigenvalues, as in Φ_1(h)); a few thousand sweeps, then a looser tolerance
-    for eps in [1e-13, 1e-11, 1e-9] {
-        if let Some(schur) = nalgebra::linalg::Schur::try_new(a.clone(), eps, 5_000) {
-            let ev = schur.complex_eigenvalues();
-            return Some(ev.iter().map(|c| c.norm()).fold(0.0, f64::max));
-        }
-    }
-    None
-}
-
 /// ρ(Φ_k) − 1 from D = e^{F_k h} − I (`e1`, of ξ = (z, e)): Φ_k − I = D_zz, and the excess is
 /// taken from the eigenvalues of D_zz, never from Φ_k = I + O(h) (whose rounding of 1 hides the
 /// decay h|Re μ| of a slow mode: at β = 9900, h = 4e-7 that gave ρ > 1, a negative "upper
