@@ -81,14 +81,14 @@ pub fn run_rounds(
         let wanting: Vec<usize> = (0..searches.len())
             .filter(|&i| !searches[i].next_probes(PROBES_PER_ROUND).is_empty())
             .collect();
+        if wanting.is_empty() {
+            break;
+        }
         let slots = wanting
             .iter()
             .map(|&i| searches[i].solves_at_once())
             .fold(PROBES_PER_ROUND, usize::min)
             .max(1);
-        if wanting.is_empty() {
-            break;
-        }
         solved = true;
         // fair shares first; a search that needs fewer (one probe finishes it) leaves its
         // slots to the others, in order: first to what they need, then to refine any bracket
