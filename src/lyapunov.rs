@@ -292,14 +292,12 @@ fn lyap_block(h: &DMatrix<f64>, block: usize) -> Result<BlockResult, LyapunovErr
 /// solve per block instead of an interior-point solve (the LP was 9–14 % of `bounds` at
 /// N = 200–500); `tests/lyapunov_dense.rs` checks it against the LP solved by good_lp.
 fn diagonal_block(h: &DMatrix<f64>, block: usize) -> Result<BlockResult, LyapunovError> {
-    use faer::linalg::solvers::Solve;
     let n = h.nrows();
     let k = faer::Mat::<f64>::from_fn(n, n, |i, c| {
         h[(c, i)] + if i == c { h.row(i).sum() } else { 0.0 }
     });
-    let s = k
-        .partial_piv_lu()
-        .solve(faer::Mat::<f64>::from_fn(n, 1, |_, _| 1.0));
+    let mut s = faer::Mat::<f64>::from_fn(n, 1, |_, _| 1.0);
+    dense::SeqLu::new(k.as_ref()).solve_in_place(s.as_mut());
     let top = (0..n).map(|i| s[(i, 0)]).fold(f64::NEG_INFINITY, f64::max);
     if !(top.is_finite() && top > 0.0) {
         return Err(LyapunovError::NoDiagonalCertificate { block, margin: 0.0 });

@@ -32,6 +32,114 @@ pub fn mul(lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>) -> Mat<f64> {
     out
 }
 
+/// MᵀM, sequential, as a symmetric syrk: the lower triangle by faer's triangular product (half
+/// the flops of [`mul`]), then mirrored, so the result is exactly symmetric.
+pub fn gram(m: MatRef<'_, f64>) -> Mat<f64> {
+    use faer::linalg::matmul::triangular::{matmul, BlockStructure};
+    let n = m.ncols();
+    let mut out = Mat::zeros(n, n);
+    matmul(
+        out.as_mut(),
+        BlockStructure::TriangularLower,
+        Accum::Replace,
+        m.transpose(),
+        BlockStructure::Rectangular,
+        m,
+        BlockStructure::Rectangular,
+        1.0,
+        Par::Seq,
+    );
+    for k in 0..n {
+        for i in 0..k {
+            out[(i, k)] = out[(k, i)];
+        }
+    }
+    out
+}
+
+/// An LU factorisation with partial pivoting, PA = LU, on one thread. faer's `partial_piv_lu`
+/// and its solves take faer's global parallelism (every core); nested in the parallel loop over
+/// the blocks of Lemma 1 that splitting only costs (at N = 200: the factorisation 0.45 against
+/// 0.25 ms, a whole `lyap` block 21.3 against 19.2 ms).
+pub struct SeqLu {
+    /// L (strictly below the diagonal, unit diagonal implied) and U (on and above it).
+    lu: Mat<f64>,
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
+}
+
+impl SeqLu {
+    /// Factors a square `a`. A singular `a` still factors; its solves then hold non-finite
+    /// entries, which the callers check.
+    pub fn new(a: MatRef<'_, f64>) -> Self {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::linalg::lu::partial_pivoting::factor;
+        let n = a.nrows();
+        let mut lu = a.to_owned();
+        let mut perm = vec![0usize; n];
+        let mut perm_inv = vec![0usize; n];
+        let mut buf = MemBuffer::new(factor::lu_in_place_scratch::<usize, f64>(
+            n,
+            n,
+            Par::Seq,
+            Default::default(),
+        ));
+        factor::lu_in_place(
+            lu.as_mut(),
+            &mut perm,
+            &mut perm_inv,
+            Par::Seq,
+            MemStack::new(&mut buf),
+            Default::default(),
+        );
+        Self { lu, perm, perm_inv }
+    }
+
+    fn perm(&self) -> faer::perm::PermRef<'_, usize> {
+        faer::perm::PermRef::new_checked(&self.perm, &self.perm_inv, self.perm.len())
+    }
+
+    fn scratch(&self, rhs: &faer::MatMut<'_, f64>) -> faer::dyn_stack::MemBuffer {
+        faer::dyn_stack::MemBuffer::new(
+            faer::linalg::lu::partial_pivoting::solve::solve_in_place_scratch::<usize, f64>(
+                self.lu.nrows(),
+                rhs.ncols(),
+                Par::Seq,
+            ),
+        )
+    }
+
+    /// rhs ← A⁻¹ rhs.
+    pub fn solve_in_place(&self, mut rhs: faer::MatMut<'_, f64>) {
+        use faer::linalg::lu::partial_pivoting::solve;
+        let mut buf = self.scratch(&rhs);
+        solve::solve_in_place_with_conj(
+            self.lu.as_ref(),
+            self.lu.as_ref(),
+            self.perm(),
+            faer::Conj::No,
+            rhs.as_mut(),
+            Par::Seq,
+            faer::dyn_stack::MemStack::new(&mut buf),
+        );
+    }
+
+    /// rhs ← A⁻ᵀ rhs.
+    pub fn solve_transpose_in_place(&self, mut rhs: faer::MatMut<'_, f64>) {
+        use faer::linalg::lu::partial_pivoting::solve;
+        let mut buf = self.scratch(&rhs);
+        solve::solve_transpose_in_place_with_conj(
+            self.lu.as_ref(),
+            self.lu.as_ref(),
+            self.perm(),
+            faer::Conj::No,
+            rhs.as_mut(),
+            Par::Seq,
+            faer::dyn_stack::MemStack::new(&mut buf),
+        );
+    }
+}
+
 /// The tridiagonal form (diagonal, subdiagonal) of a symmetric matrix (its lower triangle), by
 /// faer's blocked Householder reduction (faer 0.24, release, one thread, `parts` scratch bench:
 /// N = 64 0.10 ms against nalgebra's 0.13 ms, N = 128 0.43 / 0.80 ms, N = 200 0.60 / 1.41 ms,
@@ -408,8 +516,7 @@ pub fn spectral_norm(m: MatRef<'_, f64>) -> Option<f64> {
     if m.nrows() == 0 || m.ncols() == 0 {
         return Some(0.0);
     }
-    let gram = mul(m.transpose(), m);
-    let top = eigenvalue_bounds(gram.as_ref(), Ends::Upper)?.1;
+    let top = eigenvalue_bounds(gram(m).as_ref(), Ends::Upper)?.1;
     Some(top.max(0.0).sqrt())
 }
 
@@ -424,7 +531,6 @@ pub fn spectral_norm(m: MatRef<'_, f64>) -> Option<f64> {
 pub fn lyapunov_by_eigenvectors(a: MatRef<'_, f64>) -> Option<(Mat<f64>, Vec<f64>)> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::evd::{self, ComputeEigenvectors};
-    use faer::linalg::solvers::SolveCore;
     let n = a.nrows();
     let mut v = Mat::<f64>::zeros(n, n);
     let mut re = faer::diag::Diag::<f64>::zeros(n);
@@ -466,7 +572,7 @@ pub fn lyapunov_by_eigenvectors(a: MatRef<'_, f64>) -> Option<(Mat<f64>, Vec<f64
             [[re[s], im[s]], [-im[s], re[s]]]
         }
     };
-    let g = mul(v.transpose(), v.as_ref());
+    let g = gram(v.as_ref());
     let mut y = Mat::<f64>::zeros(n, n);
     for &(ks, ka) in &blocks {
         let dk = d_block(ks, ka);
@@ -518,11 +624,11 @@ pub fn lyapunov_by_eigenvectors(a: MatRef<'_, f64>) -> Option<(Mat<f64>, Vec<f64
         }
     }
     // X = V⁻ᵀ Y V⁻¹: Z = V⁻ᵀ Y, then Xᵀ = V⁻ᵀ Zᵀ
-    let lu = v.partial_piv_lu();
+    let lu = SeqLu::new(v.as_ref());
     let mut z = y;
-    lu.solve_transpose_in_place_with_conj(faer::Conj::No, z.as_mut());
+    lu.solve_transpose_in_place(z.as_mut());
     let mut xt = z.transpose().to_owned();
-    lu.solve_transpose_in_place_with_conj(faer::Conj::No, xt.as_mut());
+    lu.solve_transpose_in_place(xt.as_mut());
     let x = Mat::from_fn(n, n, |i, k| 0.5 * (xt[(i, k)] + xt[(k, i)]));
     if !(0..n).all(|k| x.col(k).iter().all(|v| v.is_finite())) {
         return None;
@@ -754,5 +860,44 @@ mod tests {
         assert!(
             sylvester_rotation_pair((1.0, 2.0), (-1.0, 2.0), [[1.0, 0.0], [0.0, 1.0]]).is_none()
         );
+    }
+
+    /// [`SeqLu`] solves A x = b and Aᵀ x = b to a residual at rounding level, also where
+    /// partial pivoting must permute rows (a zero leading entry), and [`gram`] is exactly
+    /// symmetric and equal to the full product MᵀM to rounding.
+    #[test]
+    fn the_sequential_lu_and_the_gram_product_agree_with_the_dense_ones() {
+        for n in [1usize, 7, 64, 129] {
+            let a = Mat::<f64>::from_fn(n, n, |i, j| {
+                if i == 0 && j == 0 && n > 1 {
+                    0.0
+                } else {
+                    ((i * 13 + j * 7) as f64 * 0.37).sin() + if i == j { 2.0 } else { 0.0 }
+                }
+            });
+            let b = Mat::<f64>::from_fn(n, 3, |i, j| (i + 2 * j) as f64 - 1.5);
+            let lu = SeqLu::new(a.as_ref());
+            let mut x = b.clone();
+            lu.solve_in_place(x.as_mut());
+            let mut xt = b.clone();
+            lu.solve_transpose_in_place(xt.as_mut());
+            let scale = a.norm_l2() * x.norm_l2().max(xt.norm_l2()) + b.norm_l2();
+            assert!(
+                (mul(a.as_ref(), x.as_ref()) - &b).norm_l2() <= 1e-13 * scale,
+                "n = {n}"
+            );
+            assert!(
+                (mul(a.transpose(), xt.as_ref()) - &b).norm_l2() <= 1e-13 * scale,
+                "n = {n}"
+            );
+            let g = gram(a.as_ref());
+            let full = mul(a.transpose(), a.as_ref());
+            for i in 0..n {
+                for k in 0..n {
+                    assert_eq!(g[(i, k)], g[(k, i)]);
+                }
+            }
+            assert!((&g - &full).norm_l2() <= 1e-14 * full.norm_l2(), "n = {n}");
+        }
     }
 }
