@@ -373,6 +373,48 @@ fn block_certificate_of_the_periodic_law_holds_along_simulations() {
     );
 }
 
+/// The block certificates at large β and short check periods (proofs/certify.md §10, "Clock
+/// variables"): on the example with β = 9900, α = 0.01 and checks every 4e-7, and with
+/// β = 100, α = 1e-4 every 4e-5, the periodic block certificate verifies a rate within the
+/// periodic loops' bound. On the node values of P_X (the parametrisation before the clock
+/// variables) both ended NOT VERIFIED: Clarabel stopped with NumericalError at γ = 0.
+#[test]
+fn block_certificates_at_short_check_periods_and_large_beta_verify() {
+    let text = std::fs::read_to_string("examples/spectrum_access.toml").unwrap();
+    for (beta, alpha, h, rate_min) in [(9900.0, 0.01, 4e-7, 0.009), (100.0, 1e-4, 4e-5, 8e-5)] {
+        let edited = text
+            .replacen("alpha = 0.14", &format!("alpha = {alpha:?}"), 1)
+            .replacen("beta = 1.5", &format!("beta = {beta:?}"), 1)
+            .replacen("sigma = \"0.8/d_in\"", "sigma = 3.8e-5", 1);
+        let p = Problem::from_toml_str(&edited).unwrap();
+        assert_eq!((p.algorithm.alpha, p.algorithm.beta), (alpha, beta));
+        let r = certify(
+            &p,
+            &CertifyOptions {
+                mode: CertifyMode::Periodic,
+                structure: WStructure::Block,
+                bisection_steps: 4,
+                check_period: Some(h),
+                period_search: false,
+                simulations: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(
+            r.verified,
+            "β = {beta}, h = {h}: {:?}",
+            r.rate_result.evidence
+        );
+        let rate = r.rate.unwrap();
+        let bound = r.rate_result.rate_upper_bound;
+        assert!(
+            rate_min <= rate && rate <= bound * (1.0 + 1e-9),
+            "β = {beta}, h = {h}: rate {rate}, bound {bound}"
+        );
+    }
+}
+
 /// The block certificate of the event law (proofs/certify.md §11, `--structure block --mode
 /// event`) on the small game at β = 10, h = 0.004 and σ_i = 10⁻⁴: verified, below the periodic
 /// loops' bound, and the simulator's event laws (`stochastic`, `static`, checked every h) stay

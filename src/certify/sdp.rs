@@ -58,9 +58,13 @@ impl Sink for TripletSink<'_> {
 
 /// A constraint system s = b − A x, s ∈ 𝒦, built cone by cone (the block certificates' reduced
 /// SDPs, whose cones are not [`CertProblem`] blocks). Entries on the same (row, column) add up.
-/// With `scale`, the solver works on x̂ with x_v = scale_v · x̂_v (columns beyond it: 1).
+/// The solver works on x̂ with x = T x̂: x_v = scale_v · x̂_v (columns beyond `scale`: 1), or
+/// x_v = Σ t · x̂_u over the terms (u, t) given to [`ConeBuilder::substitute`] for v. Only the
+/// conditioning of the solve depends on T (T is invertible), never what is verified: the
+/// caller maps the solver's point back with [`ConeBuilder::certificate`].
 pub(crate) struct ConeBuilder {
     pub(crate) scale: Vec<f64>,
+    substituted: std::collections::BTreeMap<usize, Vec<(usize, f64)>>,
     a: std::collections::BTreeMap<(usize, usize), f64>,
     pub(crate) b: Vec<f64>,
     pub(crate) cones: Vec<SupportedConeT<f64>>,
@@ -70,14 +74,77 @@ impl ConeBuilder {
     pub(crate) fn new(scale: Vec<f64>) -> Self {
         Self {
             scale,
+            substituted: Default::default(),
             a: Default::default(),
             b: Vec::new(),
             cones: Vec::new(),
         }
     }
+    /// x_v = Σ t · x̂_u over `terms` (u, t), instead of x_v = scale_v · x̂_v. Set before any
+    /// constraint on v is added.
+    pub(crate) fn substitute(&mut self, v: usize, terms: Vec<(usize, f64)>) {
+        self.substituted.insert(v, terms);
+    }
+    /// The clock parametrisation of a matrix P(s) (d × d, symmetric) linear on each of
+    /// `segments` = K segments of [0, h], whose node values P(s_k) are certificate columns
+    /// `pos(k, a, b)` (a ≤ b): the solver works on Π = h P(0) and the slopes
+    /// Δ_k = h Ṗ on segment k, P(s_k) = Π/h + Σ_{i<k} Δ_i/K, Π in the columns of node 0 and Δ_k
+    /// in those of node k + 1. The flow forms of the block certificates are scaled by h (their
+    /// p_j part dissipates θ_j(1 − c)/h), so P is of size 1/h and moves by O(1) over a check:
+    /// on the node values themselves the slopes are differences of numbers h/K apart in
+    /// relative size (4e-7 at β = 9900, h = 4e-7), and the interior-point method lost them
+    /// (NumericalError at γ = 0 on the example, `tests/certify_sampled.rs`).
+    pub(crate) fn clock_substitution(
+        &mut self,
+        d: usize,
+        segments: usize,
+        h: f64,
+        pos: impl Fn(usize, usize, usize) -> usize,
+    ) {
+        for b in 0..d {
+            for a in 0..=b {
+                for node in 0..=segments {
+                    let mut terms = vec![(pos(0, a, b), 1.0 / h)];
+                    terms.extend((0..node).map(|i| (pos(i + 1, a, b), 1.0 / segments as f64)));
+                    self.substitute(pos(node, a, b), terms);
+                }
+            }
+        }
+    }
+    /// The row of T for column v.
+    fn column(&self, v: usize) -> Vec<(usize, f64)> {
+        match self.substituted.get(&v) {
+            Some(terms) => terms.clone(),
+            None => vec![(v, self.scale.get(v).copied().unwrap_or(1.0))],
+        }
+    }
     fn add(&mut self, row: usize, col: usize, v: f64) {
-        let v = v * self.scale.get(col).copied().unwrap_or(1.0);
-        *self.a.entry((row, col)).or_insert(0.0) += v;
+        for (u, t) in self.column(col) {
+            *self.a.entry((row, u)).or_insert(0.0) += v * t;
+        }
+    }
+    /// The solver's cost Tᵀ c for the cost c on x (`nvar` solver columns).
+    pub(crate) fn solver_cost(&self, c: &[f64], nvar: usize) -> Vec<f64> {
+        let mut out = vec![0.0; nvar];
+        for (v, &cv) in c.iter().enumerate() {
+            if cv != 0.0 {
+                for (u, t) in self.column(v) {
+                    out[u] += cv * t;
+                }
+            }
+        }
+        out
+    }
+    /// x = T x̂ on the first `len` columns: the certificate of the solver's point.
+    pub(crate) fn certificate(&self, xhat: &[f64], len: usize) -> Vec<f64> {
+        (0..len)
+            .map(|v| {
+                self.column(v)
+                    .into_iter()
+                    .map(|(u, t)| t * xhat.get(u).copied().unwrap_or(0.0))
+                    .sum()
+            })
+            .collect()
     }
     /// M − I ∈ PSD(d) for a symmetric matrix M of decision variables, `var(a, b)` the position
     /// of its entry (a, b), a ≤ b (P_X(s_k) ⪰ I in the block certificates).
@@ -135,7 +202,13 @@ impl ConeBuilder {
     /// A with `nvar` columns.
     pub(crate) fn matrix(&self, nvar: usize) -> CscMatrix<f64> {
         let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
+        // the substitutions cancel some entries exactly (P(s_{k+1}) − P(s_k) leaves only Δ_k):
+        // drop them from the pattern; without substitutions the pattern is as built
+        let drop_zeros = !self.substituted.is_empty();
         for (&(r, c), &v) in &self.a {
+            if drop_zeros && v == 0.0 {
+                continue;
+            }
             rows.push(r);
             cols.push(c);
             vals.push(v);
@@ -368,5 +441,59 @@ pub(crate) fn status_of(s: SolverStatus) -> super::SolverStatus {
         SolverStatus::InsufficientProgress => S::InsufficientProgress,
         SolverStatus::CallbackTerminated => S::StoppedAtFeasibleIterate,
         _ => S::Unsolved,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The clock substitution is x = T x̂ with P(s_k) = Π/h + Σ_{i<k} Δ_i/K: the certificate of
+    /// a solver point has those node values, the solver's cost is Tᵀc (c·x = (Tᵀc)·x̂), the
+    /// constraint matrix is A T, and in the slope K(P(s_1) − P(s_0))/h · h the node terms cancel
+    /// exactly, leaving only Δ_0 (its one entry, coefficient fl(fl(K/h)·h)/K).
+    #[test]
+    fn the_clock_substitution_maps_solver_points_to_node_values() {
+        let (d, k, h) = (2usize, 2usize, 4e-7);
+        let np = d * (d + 1) / 2;
+        let pos = |node: usize, a: usize, b: usize| node * np + b * (b + 1) / 2 + a;
+        let len = (k + 1) * np + 1;
+        let mut bld = ConeBuilder::new(vec![1.0; len]);
+        bld.scale[len - 1] = 3.0;
+        bld.clock_substitution(d, k, h, pos);
+        let xhat: Vec<f64> = (0..len).map(|v| 1.0 + 0.25 * v as f64).collect();
+        let x = bld.certificate(&xhat, len);
+        for b in 0..d {
+            for a in 0..=b {
+                let (pi, d0, d1) = (xhat[pos(0, a, b)], xhat[pos(1, a, b)], xhat[pos(2, a, b)]);
+                assert_eq!(x[pos(0, a, b)], pi / h);
+                assert_eq!(x[pos(1, a, b)], pi / h + d0 / k as f64);
+                assert_eq!(x[pos(2, a, b)], pi / h + d0 / k as f64 + d1 / k as f64);
+            }
+        }
+        assert_eq!(x[len - 1], 3.0 * xhat[len - 1]);
+        let c: Vec<f64> = (0..len).map(|v| ((v * 7) % 5) as f64 - 2.0).collect();
+        let chat = bld.solver_cost(&c, len);
+        let lhs: f64 = c.iter().zip(&x).map(|(a, b)| a * b).sum();
+        let rhs: f64 = chat.iter().zip(&xhat).map(|(a, b)| a * b).sum();
+        assert!((lhs - rhs).abs() <= 1e-12 * lhs.abs(), "{lhs} {rhs}");
+        // one 1×1 cone: h · K/h · (P(s_1)_00 − P(s_0)_00) − 1 ⪰ 0
+        let rate = k as f64 / h;
+        bld.psd(
+            1,
+            1.0,
+            &[
+                (0, 0, pos(1, 0, 0), rate * h),
+                (0, 0, pos(0, 0, 0), -rate * h),
+            ],
+        );
+        let a = bld.matrix(len);
+        let entries: Vec<(usize, f64)> = (0..len)
+            .filter_map(|col| {
+                let (lo, hi) = (a.colptr[col], a.colptr[col + 1]);
+                (lo < hi).then(|| (col, a.nzval[lo]))
+            })
+            .collect();
+        assert_eq!(entries, vec![(pos(1, 0, 0), -(rate * h) / k as f64)]);
     }
 }

@@ -672,6 +672,7 @@ mod solve {
             linear.push((vec![(lmi.theta(j), d_min)], 1.0));
             bld.scale[lmi.theta(j)] = 1.0 / d_min;
         }
+        bld.clock_substitution(2 * n, k, lmi.h, |node, a, b| lmi.p(node, a, b));
         for node in 0..=k {
             bld.psd_matrix_floor(2 * n, |a, b| lmi.p(node, a, b));
         }
@@ -742,17 +743,10 @@ mod solve {
         let amat = bld.matrix(nvar);
         let mut c = lmi.objective();
         c.resize(nvar, 1.0 / (n * n) as f64);
-        for (v, s) in c.iter_mut().zip(&bld.scale) {
-            *v *= s;
-        }
+        let c = bld.solver_cost(&c, nvar);
         let solver = sdp::run(&c, &amat, &bld.b, &bld.cones, depth, threads)?;
         let sol = &solver.solution;
-        let x = sol.x[..len]
-            .iter()
-            .zip(&bld.scale)
-            .map(|(x, s)| x * s)
-            .collect();
-        Ok(SdpOutcome::of(sol, x))
+        Ok(SdpOutcome::of(sol, bld.certificate(&sol.x, len)))
     }
 }
 

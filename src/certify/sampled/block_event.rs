@@ -727,6 +727,7 @@ mod solve {
             bld.scale[lmi.theta(j)] = 1.0 / d_p;
             bld.scale[lmi.phi(j)] = 1.0 / d_u;
         }
+        bld.clock_substitution(2 * n, k, lmi.h, |node, a, b| lmi.px(node, a, b));
         for node in 0..=k {
             bld.psd_matrix_floor(2 * n, |a, b| lmi.px(node, a, b));
         }
@@ -825,17 +826,10 @@ mod solve {
         let mut c = lmi.objective();
         c.resize(slack_end, 1.0 / (n * n) as f64);
         c.resize(next, 0.0);
-        for (v, s) in c.iter_mut().zip(&bld.scale) {
-            *v *= s;
-        }
+        let c = bld.solver_cost(&c, next);
         let solver = sdp::run(&c, &amat, &bld.b, &bld.cones, depth, threads)?;
         let sol = &solver.solution;
-        let x = sol.x[..len]
-            .iter()
-            .zip(&bld.scale)
-            .map(|(x, s)| x * s)
-            .collect();
-        Ok(SdpOutcome::of(sol, x))
+        Ok(SdpOutcome::of(sol, bld.certificate(&sol.x, len)))
     }
 }
 
