@@ -56,58 +56,54 @@ impl Sink for TripletSink<'_> {
     }
 }
 
-/// A constraint system s = b − A x, s ∈ 𝒦, built cone by cone (the block certificates' reduced
-/// SDPs, whose cones are not [`CertProblem`] blocks). Entries on the same (row, column) add up.
-/// The solver works on x̂ with x = T x̂: x_v = scale_v · x̂_v (columns beyond `scale`: 1), or
-/// x_v = Σ t · x̂_u over the terms (u, t) given to [`ConeBuilder::substitute`] for v. Only the
-/// conditioning of the solve depends on T (T is invertible), never what is verified: the
-/// caller maps the solver's point back with [`ConeBuilder::certificate`].
-pub(crate) struct ConeBuilder {
+/// A linear change of the solver's variables, x = T x̂: x_v = scale_v · x̂_v (columns beyond
+/// `scale`: 1), or x_v = Σ t · x̂_u over the terms (u, t) given to [`Substitution::substitute`]
+/// for v. Only the conditioning of the solve depends on T (T is invertible), never what is
+/// verified: the solver's point is mapped back with [`Substitution::certificate`] and the
+/// verification checks that.
+#[derive(Default)]
+pub(crate) struct Substitution {
     pub(crate) scale: Vec<f64>,
     substituted: std::collections::BTreeMap<usize, Vec<(usize, f64)>>,
-    a: std::collections::BTreeMap<(usize, usize), f64>,
-    pub(crate) b: Vec<f64>,
-    pub(crate) cones: Vec<SupportedConeT<f64>>,
 }
 
-impl ConeBuilder {
+impl Substitution {
     pub(crate) fn new(scale: Vec<f64>) -> Self {
         Self {
             scale,
             substituted: Default::default(),
-            a: Default::default(),
-            b: Vec::new(),
-            cones: Vec::new(),
         }
     }
-    /// x_v = Σ t · x̂_u over `terms` (u, t), instead of x_v = scale_v · x̂_v. Set before any
-    /// constraint on v is added.
+    /// x_v = Σ t · x̂_u over `terms` (u, t), instead of x_v = scale_v · x̂_v.
     pub(crate) fn substitute(&mut self, v: usize, terms: Vec<(usize, f64)>) {
         self.substituted.insert(v, terms);
     }
-    /// The clock parametrisation of a matrix P(s) (d × d, symmetric) linear on each of
-    /// `segments` = K segments of [0, h], whose node values P(s_k) are certificate columns
-    /// `pos(k, a, b)` (a ≤ b): the solver works on Π = h P(0) and the slopes
-    /// Δ_k = h Ṗ on segment k, P(s_k) = Π/h + Σ_{i<k} Δ_i/K, Π in the columns of node 0 and Δ_k
-    /// in those of node k + 1. The flow forms of the block certificates are scaled by h (their
-    /// p_j part dissipates θ_j(1 − c)/h), so P is of size 1/h and moves by O(1) over a check:
-    /// on the node values themselves the slopes are differences of numbers h/K apart in
-    /// relative size (4e-7 at β = 9900, h = 4e-7), and the interior-point method lost them
-    /// (NumericalError at γ = 0 on the example, `tests/certify_sampled.rs`).
-    pub(crate) fn clock_substitution(
+    /// Whether some column is substituted (not only scaled).
+    pub(crate) fn substitutes(&self) -> bool {
+        !self.substituted.is_empty()
+    }
+    /// The clock parametrisation of a matrix P(s) linear on each of `segments` = K segments of
+    /// [0, h], whose node values P(s_k) are the columns `pos(k, e)` for its free entries
+    /// e < `entries`: the solver works on Π and slopes Δ_k with
+    /// P(s_k) = `node_scale` · Π + `slope_scale` · Σ_{i<k} Δ_i, Π in the columns of node 0 and
+    /// Δ_k in those of node k + 1 (proofs/certify.md §8.3 and §10, "Clock variables"). With
+    /// slope_scale = h/K, Δ_k is Ṗ on segment k and the flow form's K(P(s_{k+1}) − P(s_k))/h is
+    /// Δ_k itself (the node terms cancel exactly): on the node values the slope is a difference
+    /// of numbers a relative h/K|Ṗ|/|P| apart, which the interior-point method loses at short
+    /// check periods (NumericalError at γ = 0 on the example at β = 9900, h = 4e-7).
+    pub(crate) fn clock(
         &mut self,
-        d: usize,
+        entries: usize,
         segments: usize,
-        h: f64,
-        pos: impl Fn(usize, usize, usize) -> usize,
+        node_scale: f64,
+        slope_scale: f64,
+        pos: impl Fn(usize, usize) -> usize,
     ) {
-        for b in 0..d {
-            for a in 0..=b {
-                for node in 0..=segments {
-                    let mut terms = vec![(pos(0, a, b), 1.0 / h)];
-                    terms.extend((0..node).map(|i| (pos(i + 1, a, b), 1.0 / segments as f64)));
-                    self.substitute(pos(node, a, b), terms);
-                }
+        for e in 0..entries {
+            for node in 0..=segments {
+                let mut terms = vec![(pos(0, e), node_scale)];
+                terms.extend((0..node).map(|i| (pos(i + 1, e), slope_scale)));
+                self.substitute(pos(node, e), terms);
             }
         }
     }
@@ -116,11 +112,6 @@ impl ConeBuilder {
         match self.substituted.get(&v) {
             Some(terms) => terms.clone(),
             None => vec![(v, self.scale.get(v).copied().unwrap_or(1.0))],
-        }
-    }
-    fn add(&mut self, row: usize, col: usize, v: f64) {
-        for (u, t) in self.column(col) {
-            *self.a.entry((row, u)).or_insert(0.0) += v * t;
         }
     }
     /// The solver's cost Tᵀ c for the cost c on x (`nvar` solver columns).
@@ -145,6 +136,59 @@ impl ConeBuilder {
                     .sum()
             })
             .collect()
+    }
+    /// The triplets (row, column, value) of a matrix A on x as those of A T on x̂, entries on
+    /// the same (row, column) added up in the order given; with substitutions, entries that
+    /// cancel exactly are dropped (without, the pattern is as given).
+    fn apply(&self, triplets: impl IntoIterator<Item = (usize, usize, f64)>) -> Triplets {
+        let mut a = std::collections::BTreeMap::<(usize, usize), f64>::new();
+        for (row, col, v) in triplets {
+            for (u, t) in self.column(col) {
+                *a.entry((row, u)).or_insert(0.0) += v * t;
+            }
+        }
+        let drop_zeros = self.substitutes();
+        let mut out = Triplets::default();
+        for ((r, c), v) in a {
+            if drop_zeros && v == 0.0 {
+                continue;
+            }
+            out.rows.push(r);
+            out.cols.push(c);
+            out.vals.push(v);
+        }
+        out
+    }
+}
+
+#[derive(Default)]
+struct Triplets {
+    rows: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
+}
+
+/// A constraint system s = b − A x, s ∈ 𝒦, built cone by cone (the block certificates' reduced
+/// SDPs, whose cones are not [`CertProblem`] blocks). Entries on the same (row, column) add up.
+/// The solver works on x̂ with x = T x̂ (`vars`, a [`Substitution`]).
+pub(crate) struct ConeBuilder {
+    pub(crate) vars: Substitution,
+    a: Vec<(usize, usize, f64)>,
+    pub(crate) b: Vec<f64>,
+    pub(crate) cones: Vec<SupportedConeT<f64>>,
+}
+
+impl ConeBuilder {
+    pub(crate) fn new(scale: Vec<f64>) -> Self {
+        Self {
+            vars: Substitution::new(scale),
+            a: Vec::new(),
+            b: Vec::new(),
+            cones: Vec::new(),
+        }
+    }
+    fn add(&mut self, row: usize, col: usize, v: f64) {
+        self.a.push((row, col, v));
     }
     /// M − I ∈ PSD(d) for a symmetric matrix M of decision variables, `var(a, b)` the position
     /// of its entry (a, b), a ≤ b (P_X(s_k) ⪰ I in the block certificates).
@@ -199,21 +243,10 @@ impl ConeBuilder {
         self.b.extend([0.0, 0.0, 0.0]);
         self.cones.push(SupportedConeT::SecondOrderConeT(3));
     }
-    /// A with `nvar` columns.
+    /// A T with `nvar` columns.
     pub(crate) fn matrix(&self, nvar: usize) -> CscMatrix<f64> {
-        let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
-        // the substitutions cancel some entries exactly (P(s_{k+1}) − P(s_k) leaves only Δ_k):
-        // drop them from the pattern; without substitutions the pattern is as built
-        let drop_zeros = !self.substituted.is_empty();
-        for (&(r, c), &v) in &self.a {
-            if drop_zeros && v == 0.0 {
-                continue;
-            }
-            rows.push(r);
-            cols.push(c);
-            vals.push(v);
-        }
-        CscMatrix::new_from_triplets(self.b.len(), nvar, rows, cols, vals)
+        let t = self.vars.apply(self.a.iter().copied());
+        CscMatrix::new_from_triplets(self.b.len(), nvar, t.rows, t.cols, t.vals)
     }
 }
 
@@ -382,6 +415,11 @@ pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutco
     let m = offset + nonneg.len();
     b.resize(m, 0.0);
     cones.push(SupportedConeT::NonnegativeConeT(nonneg.len()));
+    // (clock variables as in the block certificates' SDPs, `Substitution::clock` with
+    // P(s_k) = P(0) + (h/K) Σ Δ_i, were tried here: on the example they turned NumericalError
+    // into PrimalInfeasible at β = 100, α = 1e-4, h = 4e-5 and certified nothing more there or at
+    // β = 9900, h = 4e-7, and at β = 10 they certified a little less (event, h = 0.002: rate
+    // 0.1898 against 0.1904, σ scale 1069 against 1229; periodic h_max 0.2527 against 0.2536))
     let a = CscMatrix::new_from_triplets(m, nvar, rows, cols, vals);
     let c = cp.objective();
     let solver = run(&c, &a, &b, &cones, depth, threads)?;
@@ -459,10 +497,11 @@ mod tests {
         let pos = |node: usize, a: usize, b: usize| node * np + b * (b + 1) / 2 + a;
         let len = (k + 1) * np + 1;
         let mut bld = ConeBuilder::new(vec![1.0; len]);
-        bld.scale[len - 1] = 3.0;
-        bld.clock_substitution(d, k, h, pos);
+        bld.vars.scale[len - 1] = 3.0;
+        bld.vars
+            .clock(np, k, 1.0 / h, 1.0 / k as f64, |node, e| node * np + e);
         let xhat: Vec<f64> = (0..len).map(|v| 1.0 + 0.25 * v as f64).collect();
-        let x = bld.certificate(&xhat, len);
+        let x = bld.vars.certificate(&xhat, len);
         for b in 0..d {
             for a in 0..=b {
                 let (pi, d0, d1) = (xhat[pos(0, a, b)], xhat[pos(1, a, b)], xhat[pos(2, a, b)]);
@@ -473,7 +512,7 @@ mod tests {
         }
         assert_eq!(x[len - 1], 3.0 * xhat[len - 1]);
         let c: Vec<f64> = (0..len).map(|v| ((v * 7) % 5) as f64 - 2.0).collect();
-        let chat = bld.solver_cost(&c, len);
+        let chat = bld.vars.solver_cost(&c, len);
         let lhs: f64 = c.iter().zip(&x).map(|(a, b)| a * b).sum();
         let rhs: f64 = chat.iter().zip(&xhat).map(|(a, b)| a * b).sum();
         assert!((lhs - rhs).abs() <= 1e-12 * lhs.abs(), "{lhs} {rhs}");

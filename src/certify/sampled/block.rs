@@ -670,9 +670,14 @@ mod solve {
                 .map(|node| red[node][j].d_min)
                 .fold(f64::INFINITY, f64::min);
             linear.push((vec![(lmi.theta(j), d_min)], 1.0));
-            bld.scale[lmi.theta(j)] = 1.0 / d_min;
+            bld.vars.scale[lmi.theta(j)] = 1.0 / d_min;
         }
-        bld.clock_substitution(2 * n, k, lmi.h, |node, a, b| lmi.p(node, a, b));
+        // clock variables (proofs/certify.md §10): Π = h P_X(0), Δ_k = h Ṗ_X on segment k
+        let np = lmi.p(1, 0, 0);
+        bld.vars
+            .clock(np, k, 1.0 / lmi.h, 1.0 / k as f64, |node, e| {
+                lmi.p(node, 0, 0) + e
+            });
         for node in 0..=k {
             bld.psd_matrix_floor(2 * n, |a, b| lmi.p(node, a, b));
         }
@@ -743,10 +748,10 @@ mod solve {
         let amat = bld.matrix(nvar);
         let mut c = lmi.objective();
         c.resize(nvar, 1.0 / (n * n) as f64);
-        let c = bld.solver_cost(&c, nvar);
+        let c = bld.vars.solver_cost(&c, nvar);
         let solver = sdp::run(&c, &amat, &bld.b, &bld.cones, depth, threads)?;
         let sol = &solver.solution;
-        Ok(SdpOutcome::of(sol, bld.certificate(&sol.x, len)))
+        Ok(SdpOutcome::of(sol, bld.vars.certificate(&sol.x, len)))
     }
 }
 

@@ -724,10 +724,15 @@ mod solve {
                 .fold(f64::INFINITY, f64::min);
             linear.push((vec![(lmi.theta(j), d_p)], 1.0));
             linear.push((vec![(lmi.phi(j), d_u)], 1.0));
-            bld.scale[lmi.theta(j)] = 1.0 / d_p;
-            bld.scale[lmi.phi(j)] = 1.0 / d_u;
+            bld.vars.scale[lmi.theta(j)] = 1.0 / d_p;
+            bld.vars.scale[lmi.phi(j)] = 1.0 / d_u;
         }
-        bld.clock_substitution(2 * n, k, lmi.h, |node, a, b| lmi.px(node, a, b));
+        // clock variables (proofs/certify.md §10): Π = h P_X(0), Δ_k = h Ṗ_X on segment k
+        let np = lmi.px(1, 0, 0);
+        bld.vars
+            .clock(np, k, 1.0 / lmi.h, 1.0 / k as f64, |node, e| {
+                lmi.px(node, 0, 0) + e
+            });
         for node in 0..=k {
             bld.psd_matrix_floor(2 * n, |a, b| lmi.px(node, a, b));
         }
@@ -826,10 +831,10 @@ mod solve {
         let mut c = lmi.objective();
         c.resize(slack_end, 1.0 / (n * n) as f64);
         c.resize(next, 0.0);
-        let c = bld.solver_cost(&c, next);
+        let c = bld.vars.solver_cost(&c, next);
         let solver = sdp::run(&c, &amat, &bld.b, &bld.cones, depth, threads)?;
         let sol = &solver.solution;
-        Ok(SdpOutcome::of(sol, bld.certificate(&sol.x, len)))
+        Ok(SdpOutcome::of(sol, bld.vars.certificate(&sol.x, len)))
     }
 }
 
