@@ -374,14 +374,21 @@ fn block_certificate_of_the_periodic_law_holds_along_simulations() {
 }
 
 /// The block certificates at large β and short check periods (proofs/certify.md §10, "Clock
-/// variables"): on the example with β = 9900, α = 0.01 and checks every 4e-7, and with
-/// β = 100, α = 1e-4 every 4e-5, the periodic block certificate verifies a rate within the
-/// periodic loops' bound. On the node values of P_X (the parametrisation before the clock
-/// variables) both ended NOT VERIFIED: Clarabel stopped with NumericalError at γ = 0.
+/// variables"): on the example with β = 9900, α = 0.01 and checks every 4e-7, with β = 100,
+/// α = 1e-4 every 4e-5, and with β = 10, α = 1e-4 every 4e-4, the periodic block certificate
+/// verifies a rate within the periodic loops' bound. On the node values of P_X alone (before
+/// the clock variables) the first two ended NOT VERIFIED: Clarabel stopped with NumericalError
+/// at γ = 0.
 #[test]
 fn block_certificates_at_short_check_periods_and_large_beta_verify() {
     let text = std::fs::read_to_string("examples/spectrum_access.toml").unwrap();
-    for (beta, alpha, h, rate_min) in [(9900.0, 0.01, 4e-7, 0.009), (100.0, 1e-4, 4e-5, 8e-5)] {
+    // (on the node values the third gave 9.62e-5, against 1.11e-4 on the clock variables,
+    // taken first there: α·h = 4e-8 < CLOCK_VARIABLES_BELOW)
+    for (beta, alpha, h, rate_min) in [
+        (9900.0, 0.01, 4e-7, 0.009),
+        (100.0, 1e-4, 4e-5, 8e-5),
+        (10.0, 1e-4, 4e-4, 1.05e-4),
+    ] {
         let edited = text
             .replacen("alpha = 0.14", &format!("alpha = {alpha:?}"), 1)
             .replacen("beta = 1.5", &format!("beta = {beta:?}"), 1)

@@ -196,6 +196,9 @@ pub struct RateResult {
 /// found the problem primal infeasible (a Farkas certificate, tested on the iterate with the same
 /// tolerances as in a converged run), a converged run with the solver's full settings follows.
 /// So no failure of the fast run is reported unless the converged run would report it too.
+/// The sampled block certificates have two choices of solver variables
+/// ([`CertProblem::solver_variables`]); a failure on the first without a proof of infeasibility
+/// is tried once more, the same two runs on the other.
 #[cfg(feature = "sdp")]
 pub fn attempt(cp: &CertProblem, gamma: f64) -> Result<Evidence, CertifyError> {
     Ok(attempt_with_point(cp, gamma)?.evidence)
@@ -207,21 +210,53 @@ pub fn attempt_with_point(
     cp: &CertProblem,
     gamma: f64,
 ) -> Result<search::ProbeOutcome, CertifyError> {
-    let first = attempt_at_depth(cp, gamma, sdp::SolveDepth::FirstFeasible)?;
-    if first.evidence.verified || first.primal_infeasible {
-        return Ok(search::ProbeOutcome {
-            evidence: first.evidence,
-            x: first.x,
-        });
+    let primary = cp.solver_variables();
+    let first = attempt_on(cp, gamma, primary)?;
+    if first.evidence.verified || first.primal_infeasible || !cp.has_clock_variables() {
+        return Ok(first.into_probe());
     }
-    let mut converged = attempt_at_depth(cp, gamma, sdp::SolveDepth::Converged)?;
-    converged.evidence.solver_runs += first.evidence.solver_runs;
-    converged.evidence.solver_iterations += first.evidence.solver_iterations;
-    converged.evidence.solver_seconds += first.evidence.solver_seconds;
-    Ok(search::ProbeOutcome {
-        evidence: converged.evidence,
-        x: converged.x,
-    })
+    // a sampled block certificate that failed without a proof of infeasibility: once more on the
+    // other solver variables, the evidence of whichever run came last
+    let other = match primary {
+        sdp::SolverVariables::Nodes => sdp::SolverVariables::Clock,
+        sdp::SolverVariables::Clock => sdp::SolverVariables::Nodes,
+    };
+    let mut second = attempt_on(cp, gamma, other)?;
+    second.add_runs(&first.evidence);
+    Ok(second.into_probe())
+}
+
+/// [`attempt_with_point`] on one choice of solver variables: the early-stopped run, then (unless
+/// it verified or proved infeasibility) the converged one.
+#[cfg(feature = "sdp")]
+fn attempt_on(
+    cp: &CertProblem,
+    gamma: f64,
+    variables: sdp::SolverVariables,
+) -> Result<Attempt, CertifyError> {
+    let first = attempt_at_depth(cp, gamma, sdp::SolveDepth::FirstFeasible, variables)?;
+    if first.evidence.verified || first.primal_infeasible {
+        return Ok(first);
+    }
+    let mut converged = attempt_at_depth(cp, gamma, sdp::SolveDepth::Converged, variables)?;
+    converged.add_runs(&first.evidence);
+    Ok(converged)
+}
+
+#[cfg(feature = "sdp")]
+impl Attempt {
+    /// Counts the solver runs of `earlier` into this attempt's evidence.
+    fn add_runs(&mut self, earlier: &Evidence) {
+        self.evidence.solver_runs += earlier.solver_runs;
+        self.evidence.solver_iterations += earlier.solver_iterations;
+        self.evidence.solver_seconds += earlier.solver_seconds;
+    }
+    fn into_probe(self) -> search::ProbeOutcome {
+        search::ProbeOutcome {
+            evidence: self.evidence,
+            x: self.x,
+        }
+    }
 }
 
 #[cfg(feature = "sdp")]
@@ -237,8 +272,9 @@ fn attempt_at_depth(
     cp: &CertProblem,
     gamma: f64,
     depth: sdp::SolveDepth,
+    variables: sdp::SolverVariables,
 ) -> Result<Attempt, CertifyError> {
-    let out = sdp::solve(cp, gamma, depth)?;
+    let out = sdp::solve_with(cp, gamma, depth, variables)?;
     let mut ev = verify_solution(cp, &out.x, gamma);
     let x = out.x;
     ev.solver_status = out.status;

@@ -372,12 +372,38 @@ fn single_threaded_blas() {
 
 /// Solves the feasibility SDP at rate γ. `Err` only when the problem could not be set up.
 pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutcome, CertifyError> {
+    solve_with(cp, gamma, depth, SolverVariables::Nodes)
+}
+
+/// The solver's variables for the clock-dependent P_X(s) of the sampled block certificates
+/// (the other LMIs have one parametrisation and ignore this).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolverVariables {
+    /// P_X's node values, scaled as the certificate stores them.
+    Nodes,
+    /// [`Substitution::clock`]: Π = h P_X(0) and the slopes Δ_k = h Ṗ_X (proofs/certify.md §10,
+    /// "Clock variables"). Better conditioned where the check period is short against the
+    /// loop's time scales; slower and a little weaker elsewhere (`proofs/data/g10.toml` in
+    /// event mode: 86.9 s against 62.5 s, rate 0.04187 against 0.04202), so
+    /// [`super::attempt`] uses it only after the node values failed without a proof of
+    /// infeasibility.
+    Clock,
+}
+
+/// [`solve`] on the given solver variables.
+pub fn solve_with(
+    cp: &CertProblem,
+    gamma: f64,
+    depth: SolveDepth,
+    variables: SolverVariables,
+) -> Result<SdpOutcome, CertifyError> {
     let threads = solver_threads(cp);
+    let clock = variables == SolverVariables::Clock;
     if let super::LmiKind::SampledBlock(b) = &cp.lmi {
-        return super::sampled::block::solve(&cp.sys, b, gamma, depth, threads);
+        return super::sampled::block::solve(&cp.sys, b, gamma, depth, threads, clock);
     }
     if let super::LmiKind::SampledBlockEvent(b) = &cp.lmi {
-        return super::sampled::block_event::solve(&cp.sys, b, gamma, depth, threads);
+        return super::sampled::block_event::solve(&cp.sys, b, gamma, depth, threads, clock);
     }
     if cp.structure() == WStructure::Block {
         return super::block::solve(cp, gamma, depth);

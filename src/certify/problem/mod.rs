@@ -23,6 +23,14 @@ use super::verify;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
+/// Below this α·h the sampled block certificates' SDPs are solved on the clock variables first
+/// (`sdp::SolverVariables::Clock`). P_X is of size 1/(h × the x-loop's rate) and its node
+/// values differ by about α·h relatively; measured on the example (proofs/certify.md §10, "Clock
+/// variables"): at α·h ≤ 4e-8 only the clock variables certify, around 4e-7 to 4e-6 both give the
+/// same rate, and at 7e-5 and 2.5e-4 (event mode) the node values certify a little more, faster.
+/// Either way the other choice is tried when the first fails without a proof of infeasibility.
+pub const CLOCK_VARIABLES_BELOW: f64 = 1e-5;
+
 /// Which LMI a [`CertProblem`] is.
 #[derive(Debug, Clone)]
 pub enum LmiKind {
@@ -303,6 +311,28 @@ impl CertProblem {
             LmiKind::Continuous { vars, .. } => vars.structure,
             LmiKind::Sampled(s) => s.structure,
             LmiKind::SampledBlock(_) | LmiKind::SampledBlockEvent(_) => WStructure::Block,
+        }
+    }
+
+    /// Whether the SDP has a second choice of solver variables (the clock variables of the
+    /// sampled block certificates, `sdp::SolverVariables::Clock`).
+    pub fn has_clock_variables(&self) -> bool {
+        matches!(
+            self.lmi,
+            LmiKind::SampledBlock(_) | LmiKind::SampledBlockEvent(_)
+        )
+    }
+
+    /// The solver variables tried first (`sdp::SolverVariables`): the clock variables where
+    /// α·h < [`CLOCK_VARIABLES_BELOW`], P_X's node values otherwise (and for every other LMI).
+    #[cfg(feature = "sdp")]
+    pub fn solver_variables(&self) -> crate::certify::sdp::SolverVariables {
+        use crate::certify::sdp::SolverVariables;
+        match self.check_period() {
+            Some(h) if self.has_clock_variables() && self.sys.alpha * h < CLOCK_VARIABLES_BELOW => {
+                SolverVariables::Clock
+            }
+            _ => SolverVariables::Nodes,
         }
     }
 

@@ -645,6 +645,7 @@ mod solve {
         gamma: f64,
         depth: SolveDepth,
         threads: usize,
+        clock: bool,
     ) -> Result<SdpOutcome, CertifyError> {
         let n = sys.n;
         let k = lmi.segments;
@@ -672,12 +673,14 @@ mod solve {
             linear.push((vec![(lmi.theta(j), d_min)], 1.0));
             bld.vars.scale[lmi.theta(j)] = 1.0 / d_min;
         }
-        // clock variables (proofs/certify.md §10): Π = h P_X(0), Δ_k = h Ṗ_X on segment k
-        let np = lmi.p(1, 0, 0);
-        bld.vars
-            .clock(np, k, 1.0 / lmi.h, 1.0 / k as f64, |node, e| {
-                lmi.p(node, 0, 0) + e
-            });
+        if clock {
+            // clock variables (proofs/certify.md §10): Π = h P_X(0), Δ_k = h Ṗ_X on segment k
+            let np = lmi.p(1, 0, 0);
+            bld.vars
+                .clock(np, k, 1.0 / lmi.h, 1.0 / k as f64, |node, e| {
+                    lmi.p(node, 0, 0) + e
+                });
+        }
         for node in 0..=k {
             bld.psd_matrix_floor(2 * n, |a, b| lmi.p(node, a, b));
         }
@@ -954,18 +957,21 @@ mod tests {
         let h = 0.005;
         let lmi = BlockSampledLmi::new(&sys, h, 1);
         let cp = crate::certify::CertProblem::sampled_block(sys.clone(), h, 1, 10.0, vec![1.0; 5]);
-        for gamma in [0.0, 0.02] {
-            let out = solve(&sys, &lmi, gamma, SolveDepth::Converged, 1).unwrap();
-            let ev = crate::certify::verify_solution(&cp, &out.x, gamma);
-            assert!(ev.verified, "γ = {gamma}: {:?}", ev.failure);
-        }
         let ub = [0.0, 1.0]
             .iter()
             .filter_map(|&k| {
                 crate::certify::sampled::periodic_rate(&sys, &DVector::from_element(sys.n, k), h)
             })
             .fold(f64::INFINITY, f64::min);
-        let out = solve(&sys, &lmi, 1.05 * ub, SolveDepth::Converged, 1).unwrap();
-        assert!(!crate::certify::verify_solution(&cp, &out.x, 1.05 * ub).verified);
+        // on P_X's node values and on the clock variables
+        for clock in [false, true] {
+            for gamma in [0.0, 0.02] {
+                let out = solve(&sys, &lmi, gamma, SolveDepth::Converged, 1, clock).unwrap();
+                let ev = crate::certify::verify_solution(&cp, &out.x, gamma);
+                assert!(ev.verified, "clock {clock}, γ = {gamma}: {:?}", ev.failure);
+            }
+            let out = solve(&sys, &lmi, 1.05 * ub, SolveDepth::Converged, 1, clock).unwrap();
+            assert!(!crate::certify::verify_solution(&cp, &out.x, 1.05 * ub).verified);
+        }
     }
 }

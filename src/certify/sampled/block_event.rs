@@ -693,6 +693,7 @@ mod solve {
         gamma: f64,
         depth: SolveDepth,
         threads: usize,
+        clock: bool,
     ) -> Result<SdpOutcome, CertifyError> {
         let n = sys.n;
         let lay = lmi.lay;
@@ -727,12 +728,14 @@ mod solve {
             bld.vars.scale[lmi.theta(j)] = 1.0 / d_p;
             bld.vars.scale[lmi.phi(j)] = 1.0 / d_u;
         }
-        // clock variables (proofs/certify.md §10): Π = h P_X(0), Δ_k = h Ṗ_X on segment k
-        let np = lmi.px(1, 0, 0);
-        bld.vars
-            .clock(np, k, 1.0 / lmi.h, 1.0 / k as f64, |node, e| {
-                lmi.px(node, 0, 0) + e
-            });
+        if clock {
+            // clock variables (proofs/certify.md §10): Π = h P_X(0), Δ_k = h Ṗ_X on segment k
+            let np = lmi.px(1, 0, 0);
+            bld.vars
+                .clock(np, k, 1.0 / lmi.h, 1.0 / k as f64, |node, e| {
+                    lmi.px(node, 0, 0) + e
+                });
+        }
         for node in 0..=k {
             bld.psd_matrix_floor(2 * n, |a, b| lmi.px(node, a, b));
         }
