@@ -381,7 +381,7 @@ pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutco
 pub enum SolverVariables {
     /// P_X's node values, scaled as the certificate stores them.
     Nodes,
-    /// [`Substitution::clock`]: Π = h P_X(0) and the slopes Δ_k = h Ṗ_X (proofs/certify.md §10,
+    /// `Substitution::clock`: Π = h P_X(0) and the slopes Δ_k = h Ṗ_X (proofs/certify.md §10,
     /// "Clock variables"). Better conditioned where the check period is short against the
     /// loop's time scales; slower and a little weaker elsewhere (`proofs/data/g10.toml` in
     /// event mode: 86.9 s against 62.5 s, rate 0.04187 against 0.04202), so
