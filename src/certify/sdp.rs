@@ -107,6 +107,19 @@ impl Substitution {
             }
         }
     }
+    /// [`Substitution::clock`] for P_X of the sampled block certificates (proofs/certify.md
+    /// §10, "Clock variables"): Π = h P_X(0) and Δ_k = h Ṗ_X on segment k, P_X(s_node) being
+    /// the `entries` columns from `first(node)` on.
+    pub(crate) fn clock_of_block(
+        &mut self,
+        entries: usize,
+        segments: usize,
+        h: f64,
+        first: impl Fn(usize) -> usize,
+    ) {
+        let slope = 1.0 / segments as f64;
+        self.clock(entries, segments, 1.0 / h, slope, |node, e| first(node) + e);
+    }
     /// The row of T for column v.
     fn column(&self, v: usize) -> Vec<(usize, f64)> {
         match self.substituted.get(&v) {

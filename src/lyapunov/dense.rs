@@ -110,25 +110,24 @@ impl SeqLu {
     }
 
     /// rhs ← A⁻¹ rhs.
-    pub fn solve_in_place(&self, mut rhs: faer::MatMut<'_, f64>) {
-        use faer::linalg::lu::partial_pivoting::solve;
-        let mut buf = self.scratch(&rhs);
-        solve::solve_in_place_with_conj(
-            self.lu.as_ref(),
-            self.lu.as_ref(),
-            self.perm(),
-            faer::Conj::No,
-            rhs.as_mut(),
-            Par::Seq,
-            faer::dyn_stack::MemStack::new(&mut buf),
-        );
+    pub fn solve_in_place(&self, rhs: faer::MatMut<'_, f64>) {
+        self.solve(rhs, false);
     }
 
     /// rhs ← A⁻ᵀ rhs.
-    pub fn solve_transpose_in_place(&self, mut rhs: faer::MatMut<'_, f64>) {
+    pub fn solve_transpose_in_place(&self, rhs: faer::MatMut<'_, f64>) {
+        self.solve(rhs, true);
+    }
+
+    fn solve(&self, mut rhs: faer::MatMut<'_, f64>, transpose: bool) {
         use faer::linalg::lu::partial_pivoting::solve;
         let mut buf = self.scratch(&rhs);
-        solve::solve_transpose_in_place_with_conj(
+        let kernel = if transpose {
+            solve::solve_transpose_in_place_with_conj::<usize, f64>
+        } else {
+            solve::solve_in_place_with_conj::<usize, f64>
+        };
+        kernel(
             self.lu.as_ref(),
             self.lu.as_ref(),
             self.perm(),

@@ -729,12 +729,8 @@ mod solve {
             bld.vars.scale[lmi.phi(j)] = 1.0 / d_u;
         }
         if clock {
-            // clock variables (proofs/certify.md §10): Π = h P_X(0), Δ_k = h Ṗ_X on segment k
-            let np = lmi.px(1, 0, 0);
-            bld.vars
-                .clock(np, k, 1.0 / lmi.h, 1.0 / k as f64, |node, e| {
-                    lmi.px(node, 0, 0) + e
-                });
+            let first = |node| lmi.px(node, 0, 0);
+            bld.vars.clock_of_block(first(1), k, lmi.h, first);
         }
         for node in 0..=k {
             bld.psd_matrix_floor(2 * n, |a, b| lmi.px(node, a, b));
