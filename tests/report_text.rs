@@ -237,3 +237,38 @@ fn a_sigma_failure_for_every_player_is_one_short_line() {
     assert!(line.contains("for all 12 players"), "{line}");
     assert!(!line.contains("11, 12"), "{line}");
 }
+
+/// A file without a [simulation] table is audited at the default check period; when that is
+/// above h_max, no `--set` can change it ([simulation] needs x0), so there is no suggestion and
+/// the reason says what to add, with a check period and step that make `bounds` hold.
+#[test]
+fn bounds_without_a_simulation_table_names_the_check_period_to_add() {
+    let text = "[game]\nlower = -5.0\nupper = 5.0\n[game.cost]\nmodel = \"linear_quadratic\"\n\
+        matrix = [[2.0, 0.5, 0.0, 0.1], [0.5, 2.0, 0.5, 0.0], [0.0, 0.5, 2.0, 0.3], [0.2, 0.0, 0.4, 1.5]]\n\
+        offset = [1.0, -1.0, 0.5, 0.2]\n[graph]\nedges = [[1, 2], [2, 3], [3, 4], [4, 1], [1, 3]]\n\
+        [algorithm]\nalpha = 0.01\nbeta = 2000.0\nsigma = \"1e-5/d_in\"\neta = 1.0\nkappa = 1.1\nc = 1.0\na = 0.1\n";
+    let f = write_file(text);
+    let (code, out) = run(&["bounds", "--json"], f.path());
+    assert_eq!(code, 1, "{out}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["suggestion"].is_null());
+    let reason = v["suggestion_reason"].as_str().unwrap();
+    assert!(
+        reason.starts_with("the file has no [simulation] table, so checks every 0.025"),
+        "{reason}"
+    );
+    let (_, report) = run(&["bounds"], f.path());
+    assert!(report.contains(reason), "{report}");
+    // the check period and step it names, in a [simulation] table with x0: bounds holds
+    let value = |key: &str| {
+        let rest = reason.split(&format!("{key} = ")).nth(1).unwrap();
+        rest.split([' ', ')']).next().unwrap().to_string()
+    };
+    let (h, step) = (value("check_period"), value("step"));
+    let fixed = write_file(&format!(
+        "{text}[simulation]\nx0 = [1.0, 2.0, -1.0, 0.5]\ncheck_period = {h}\nstep = {step}\n"
+    ));
+    let (code, out) = run(&["bounds"], fixed.path());
+    assert_eq!(code, 0, "{out}");
+    assert!(out.starts_with("nse-check bounds: HOLDS"), "{out}");
+}

@@ -335,6 +335,21 @@ pub fn suggest(
                 sim.check_period = h;
                 sim.check_period_given = true;
             }
+            (Some(h_max), None) if s.check_period > h_max => {
+                // the check period lives in [simulation], which needs x0: no `--set` adds it
+                let default_step = crate::config::DEFAULT_STEP;
+                let (h, step) = check_period_for(s.check_period, default_step, h_max)
+                    .map_or((h_max, Some(h_max)), |(h, step)| (h, step));
+                return Err(format!(
+                    "the file has no [simulation] table, so checks every {} (the default) are \
+                     assumed, above h_max = {}; add a [simulation] table with x0, \
+                     check_period = {} and step = {}",
+                    fmt_num(s.check_period),
+                    fmt_num(h_max),
+                    fmt_exact(h),
+                    fmt_exact(step.unwrap_or(default_step))
+                ));
+            }
             _ => {
                 alpha = two_digits(alpha / 2.0, false);
                 candidate.algorithm.alpha = alpha;
