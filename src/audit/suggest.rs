@@ -339,7 +339,7 @@ pub fn suggest(
                 // the check period lives in [simulation], which needs x0: no `--set` adds it
                 let default_step = crate::config::DEFAULT_STEP;
                 let (h, step) = check_period_for(s.check_period, default_step, h_max)
-                    .map_or((h_max, Some(h_max)), |(h, step)| (h, step));
+                    .unwrap_or((h_max, Some(h_max)));
                 return Err(format!(
                     "the file has no [simulation] table, so checks every {} (the default) are \
                      assumed, above h_max = {}; add a [simulation] table with x0, \

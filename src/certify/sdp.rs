@@ -61,7 +61,6 @@ impl Sink for TripletSink<'_> {
 /// for v. Only the conditioning of the solve depends on T (T is invertible), never what is
 /// verified: the solver's point is mapped back with [`Substitution::certificate`] and the
 /// verification checks that.
-#[derive(Default)]
 pub(crate) struct Substitution {
     pub(crate) scale: Vec<f64>,
     substituted: std::collections::BTreeMap<usize, Vec<(usize, f64)>>,
@@ -82,35 +81,16 @@ impl Substitution {
     pub(crate) fn substitutes(&self) -> bool {
         !self.substituted.is_empty()
     }
-    /// The clock parametrisation of a matrix P(s) linear on each of `segments` = K segments of
-    /// [0, h], whose node values P(s_k) are the columns `pos(k, e)` for its free entries
-    /// e < `entries`: the solver works on Π and slopes Δ_k with
-    /// P(s_k) = `node_scale` · Π + `slope_scale` · Σ_{i<k} Δ_i, Π in the columns of node 0 and
-    /// Δ_k in those of node k + 1 (proofs/certify.md §8.3 and §10, "Clock variables"). With
-    /// slope_scale = h/K, Δ_k is Ṗ on segment k and the flow form's K(P(s_{k+1}) − P(s_k))/h is
-    /// Δ_k itself (the node terms cancel exactly): on the node values the slope is a difference
-    /// of numbers a relative h/K|Ṗ|/|P| apart, which the interior-point method loses at short
-    /// check periods (NumericalError at γ = 0 on the example at β = 9900, h = 4e-7).
+    /// The clock variables of P_X(s) in the sampled block certificates (proofs/certify.md §10,
+    /// "Clock variables"): P_X linear on each of `segments` = K segments of [0, h], its node
+    /// value P_X(s_node) the `entries` columns from `first(node)` on. The solver works on
+    /// Π = h P_X(0) (the columns of node 0) and the slopes Δ_k = h Ṗ_X on segment k (the columns
+    /// of node k + 1), P_X(s_k) = Π/h + Σ_{i<k} Δ_i/K, so the h-scaled flow form's slope
+    /// K(P_X(s_{k+1}) − P_X(s_k)) is Δ_k itself (the node terms cancel exactly): on the node
+    /// values it is a difference of numbers a relative ~α·h/K apart, which the interior-point
+    /// method loses at short check periods (NumericalError at γ = 0 on the example at β = 9900,
+    /// h = 4e-7).
     pub(crate) fn clock(
-        &mut self,
-        entries: usize,
-        segments: usize,
-        node_scale: f64,
-        slope_scale: f64,
-        pos: impl Fn(usize, usize) -> usize,
-    ) {
-        for e in 0..entries {
-            for node in 0..=segments {
-                let mut terms = vec![(pos(0, e), node_scale)];
-                terms.extend((0..node).map(|i| (pos(i + 1, e), slope_scale)));
-                self.substitute(pos(node, e), terms);
-            }
-        }
-    }
-    /// [`Substitution::clock`] for P_X of the sampled block certificates (proofs/certify.md
-    /// §10, "Clock variables"): Π = h P_X(0) and Δ_k = h Ṗ_X on segment k, P_X(s_node) being
-    /// the `entries` columns from `first(node)` on.
-    pub(crate) fn clock_of_block(
         &mut self,
         entries: usize,
         segments: usize,
@@ -118,7 +98,13 @@ impl Substitution {
         first: impl Fn(usize) -> usize,
     ) {
         let slope = 1.0 / segments as f64;
-        self.clock(entries, segments, 1.0 / h, slope, |node, e| first(node) + e);
+        for e in 0..entries {
+            for node in 0..=segments {
+                let mut terms = vec![(first(0) + e, 1.0 / h)];
+                terms.extend((0..node).map(|i| (first(i + 1) + e, slope)));
+                self.substitute(first(node) + e, terms);
+            }
+        }
     }
     /// The row of T for column v.
     fn column(&self, v: usize) -> Vec<(usize, f64)> {
@@ -397,9 +383,9 @@ pub enum SolverVariables {
     /// `Substitution::clock`: Π = h P_X(0) and the slopes Δ_k = h Ṗ_X (proofs/certify.md §10,
     /// "Clock variables"). Better conditioned where the check period is short against the
     /// loop's time scales; slower and a little weaker elsewhere (`proofs/data/g10.toml` in
-    /// event mode: 86.9 s against 62.5 s, rate 0.04187 against 0.04202), so
-    /// [`super::attempt`] uses it only after the node values failed without a proof of
-    /// infeasibility.
+    /// event mode: 86.9 s against 62.5 s, rate 0.04187 against 0.04202), so it is tried first
+    /// only below `CertProblem::solver_variables`' threshold, and otherwise after the node
+    /// values failed without a proof of infeasibility ([`super::attempt`]).
     Clock,
 }
 
@@ -454,8 +440,8 @@ pub fn solve_with(
     let m = offset + nonneg.len();
     b.resize(m, 0.0);
     cones.push(SupportedConeT::NonnegativeConeT(nonneg.len()));
-    // (clock variables as in the block certificates' SDPs, `Substitution::clock` with
-    // P(s_k) = P(0) + (h/K) Σ Δ_i, were tried here: on the example they turned NumericalError
+    // (clock variables like those of the block certificates' SDPs (`Substitution::clock`), here
+    // P(s_k) = P(0) + (h/K) Σ Δ_i as this flow form is not scaled by h, were tried: on the example they turned NumericalError
     // into PrimalInfeasible at β = 100, α = 1e-4, h = 4e-5 and certified nothing more there or at
     // β = 9900, h = 4e-7, and at β = 10 they certified a little less (event, h = 0.002: rate
     // 0.1898 against 0.1904, σ scale 1069 against 1229; periodic h_max 0.2527 against 0.2536))
@@ -537,8 +523,7 @@ mod tests {
         let len = (k + 1) * np + 1;
         let mut bld = ConeBuilder::new(vec![1.0; len]);
         bld.vars.scale[len - 1] = 3.0;
-        bld.vars
-            .clock(np, k, 1.0 / h, 1.0 / k as f64, |node, e| node * np + e);
+        bld.vars.clock(np, k, h, |node| node * np);
         let xhat: Vec<f64> = (0..len).map(|v| 1.0 + 0.25 * v as f64).collect();
         let x = bld.vars.certificate(&xhat, len);
         for b in 0..d {

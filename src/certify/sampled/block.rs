@@ -675,7 +675,7 @@ mod solve {
         }
         if clock {
             let first = |node| lmi.p(node, 0, 0);
-            bld.vars.clock_of_block(first(1), k, lmi.h, first);
+            bld.vars.clock(first(1), k, lmi.h, first);
         }
         for node in 0..=k {
             bld.psd_matrix_floor(2 * n, |a, b| lmi.p(node, a, b));
