@@ -227,15 +227,14 @@ const EIGENVECTOR_RESIDUAL_MAX: f64 = 1e-13;
 /// accurate), else Bartels–Stewart on the same Schur form as [`solve_lyapunov`], the products in
 /// faer. `None` when the Schur form fails or the equation is singular (the caller then reports
 /// which).
-fn lyap_block_dense(h: &DMatrix<f64>) -> Option<BlockResult> {
+fn lyap_block_dense(h: &DMatrix<f64>, hf: &faer::Mat<f64>) -> Option<BlockResult> {
     let n = h.nrows();
     if n >= EIGENVECTORS_MIN {
-        let hf = dense::to_faer(h);
         if let Some((x, real_parts)) = dense::lyapunov_by_eigenvectors(hf.as_ref()) {
             let min_re = real_parts.into_iter().fold(f64::INFINITY, f64::min);
             let eye = faer::Mat::<f64>::identity(n, n);
             if let Some(result) =
-                summarise_block_dense(&hf, &x, None, Some(eye.as_ref()), Some(min_re))
+                summarise_block_dense(hf, &x, None, Some(eye.as_ref()), Some(min_re))
             {
                 if result.residual <= EIGENVECTOR_RESIDUAL_MAX {
                     return Some(result);
@@ -255,20 +254,18 @@ fn lyap_block_dense(h: &DMatrix<f64>) -> Option<BlockResult> {
         .into_iter()
         .fold(f64::INFINITY, f64::min);
     let eye = faer::Mat::<f64>::identity(n, n);
-    summarise_block_dense(
-        &dense::to_faer(h),
-        &x,
-        None,
-        Some(eye.as_ref()),
-        Some(min_re),
-    )
+    summarise_block_dense(hf, &x, None, Some(eye.as_ref()), Some(min_re))
 }
 
-/// P_j with Q_j = I.
-fn lyap_block(h: &DMatrix<f64>, block: usize) -> Result<BlockResult, LyapunovError> {
+/// P_j with Q_j = I (`hf`: H_j as a faer matrix, read from `DENSE_MIN` players on).
+fn lyap_block(
+    h: &DMatrix<f64>,
+    hf: &faer::Mat<f64>,
+    block: usize,
+) -> Result<BlockResult, LyapunovError> {
     let n = h.nrows();
     if n >= DENSE_MIN {
-        if let Some(result) = lyap_block_dense(h) {
+        if let Some(result) = lyap_block_dense(h, hf) {
             return Ok(result);
         }
     }
@@ -291,7 +288,11 @@ fn lyap_block(h: &DMatrix<f64>, block: usize) -> Result<BlockResult, LyapunovErr
 /// non-singular M-matrix with H_j, so s = K⁻¹1 > 0 and p = s / max(s), t = 1 / max(s). One LU
 /// solve per block instead of an interior-point solve (the LP was 9–14 % of `bounds` at
 /// N = 200–500); `tests/lyapunov_dense.rs` checks it against the LP solved by good_lp.
-fn diagonal_block(h: &DMatrix<f64>, block: usize) -> Result<BlockResult, LyapunovError> {
+fn diagonal_block(
+    h: &DMatrix<f64>,
+    hf: &faer::Mat<f64>,
+    block: usize,
+) -> Result<BlockResult, LyapunovError> {
     let n = h.nrows();
     let k = faer::Mat::<f64>::from_fn(n, n, |i, c| {
         h[(c, i)] + if i == c { h.row(i).sum() } else { 0.0 }
@@ -303,6 +304,20 @@ fn diagonal_block(h: &DMatrix<f64>, block: usize) -> Result<BlockResult, Lyapuno
         return Err(LyapunovError::NoDiagonalCertificate { block, margin: 0.0 });
     }
     let diag = DVector::from_fn(n, |i, _| (s[(i, 0)] / top).max(0.0));
+    let certified = |margin: f64| margin > 0.0 && diag.iter().all(|&v| v > 0.0);
+    if n >= DENSE_MIN {
+        let pf = faer::Mat::from_fn(n, n, |i, k| if i == k { diag[i] } else { 0.0 });
+        // the summary's Q and Gershgorin margin are the same floating-point operations as
+        // below, so the margin is decided on the same number either way
+        if let Some(result) = summarise_block_dense(hf, &pf, Some(diag.as_slice()), None, None) {
+            let margin = result.gershgorin_q;
+            return if certified(margin) {
+                Ok(result)
+            } else {
+                Err(LyapunovError::NoDiagonalCertificate { block, margin })
+            };
+        }
+    }
     let pm = DMatrix::from_diagonal(&diag);
     // P H for diagonal P: row i of H times p_i (what the dense product computes, exactly)
     let ph = if n >= DENSE_MIN {
@@ -312,16 +327,8 @@ fn diagonal_block(h: &DMatrix<f64>, block: usize) -> Result<BlockResult, Lyapuno
     };
     let q = ph.transpose() + &ph;
     let margin = gershgorin_lower(&q);
-    if margin <= 0.0 || diag.iter().any(|&v| v <= 0.0) {
+    if !certified(margin) {
         return Err(LyapunovError::NoDiagonalCertificate { block, margin });
-    }
-    if n >= DENSE_MIN {
-        let pf = faer::Mat::from_fn(n, n, |i, k| if i == k { diag[i] } else { 0.0 });
-        if let Some(result) =
-            summarise_block_dense(&dense::to_faer(h), &pf, Some(diag.as_slice()), None, None)
-        {
-            return Ok(result);
-        }
     }
     Ok(summarise_block(h, &pm, &q, None))
 }
@@ -331,12 +338,32 @@ pub fn lemma1(network: &Digraph, strategy: PStrategy) -> Result<LyapunovSummary,
     lemma1_with_blocks(network, strategy).map(|(summary, _)| summary)
 }
 
+/// Lemma 1 solved for one strategy, with its blocks P_j.
+pub type Lemma1Blocks = (LyapunovSummary, Vec<DMatrix<f64>>);
+
 /// [`lemma1`], also returning the blocks P_j (P_j acts on the estimates y_{1j}, …, y_{Nj} of
 /// player j): V2 = ε_yᵀ P ε_y = Σ_j ε_{y,·j}ᵀ P_j ε_{y,·j}.
 pub fn lemma1_with_blocks(
     network: &Digraph,
     strategy: PStrategy,
-) -> Result<(LyapunovSummary, Vec<DMatrix<f64>>), LyapunovError> {
+) -> Result<Lemma1Blocks, LyapunovError> {
+    let [outcome] = lemma1_for(network, [strategy]);
+    outcome
+}
+
+/// [`lemma1_with_blocks`] for both strategies ([`PStrategy::Lyap`], then
+/// [`PStrategy::Diagonal`]), in one parallel pass over the blocks: each H_j is built once, and
+/// the pass has one tail instead of two.
+pub fn lemma1_both_with_blocks(network: &Digraph) -> [Result<Lemma1Blocks, LyapunovError>; 2] {
+    lemma1_for(network, [PStrategy::Lyap, PStrategy::Diagonal])
+}
+
+/// Lemma 1 for each of `strategies`, block by block in one parallel loop. A strategy that
+/// fails on some block reports the failure of its first such block.
+fn lemma1_for<const K: usize>(
+    network: &Digraph,
+    strategies: [PStrategy; K],
+) -> [Result<Lemma1Blocks, LyapunovError>; K] {
     let n = network.players();
     // N blocks of N×N: from a hundred players on this takes seconds to minutes, so show progress
     // on a terminal (never in a pipe or a test)
@@ -345,24 +372,47 @@ pub fn lemma1_with_blocks(
         if let Ok(style) = indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len}") {
             pb.set_style(style);
         }
-        pb.set_message(format!("Lemma 1 ({}), blocks H_j", strategy.name()));
+        let names: Vec<&str> = strategies.iter().map(|s| s.name()).collect();
+        pb.set_message(format!("Lemma 1 ({}), blocks H_j", names.join(", ")));
         pb
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let results: Vec<BlockResult> = (0..n)
+    let laplacian = network.laplacian();
+    let per_block: Vec<[Result<BlockResult, LyapunovError>; K]> = (0..n)
         .into_par_iter()
         .map(|j| {
-            let h = network.estimate_block(j);
-            let block = match strategy {
-                PStrategy::Lyap => lyap_block(&h, j),
-                PStrategy::Diagonal => diagonal_block(&h, j),
-            };
+            let h = network.estimate_block_of(laplacian.clone(), j);
+            let hf = dense::to_faer(&h);
+            let results = strategies.map(|strategy| match strategy {
+                PStrategy::Lyap => lyap_block(&h, &hf, j),
+                PStrategy::Diagonal => diagonal_block(&h, &hf, j),
+            });
             bar.inc(1);
-            block
+            results
         })
-        .collect::<Result<_, _>>()?;
+        .collect();
     bar.finish_and_clear();
+    let mut columns: [Vec<Result<BlockResult, LyapunovError>>; K] =
+        std::array::from_fn(|_| Vec::with_capacity(n));
+    for block in per_block {
+        for (column, result) in columns.iter_mut().zip(block) {
+            column.push(result);
+        }
+    }
+    let mut columns = columns.into_iter();
+    strategies.map(|strategy| {
+        let results = columns
+            .next()
+            .into_iter()
+            .flatten()
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(summarise_strategy(strategy, results))
+    })
+}
+
+/// The summary of Lemma 1 over all blocks of one strategy, and the blocks P_j.
+fn summarise_strategy(strategy: PStrategy, results: Vec<BlockResult>) -> Lemma1Blocks {
     let min = |f: fn(&BlockResult) -> f64| results.iter().map(f).fold(f64::INFINITY, f64::min);
     let max = |f: fn(&BlockResult) -> f64| results.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
     let lambda_min_q = min(|b| b.lambda_min_q);
@@ -387,7 +437,7 @@ pub fn lemma1_with_blocks(
         positive_definite: lambda_min_p > 0.0 && lambda_min_q > 0.0,
         min_real_eigenvalue_h,
     };
-    Ok((summary, results.into_iter().map(|b| b.p).collect()))
+    (summary, results.into_iter().map(|b| b.p).collect())
 }
 
 /// V2 = ε_yᵀ P ε_y for block-diagonal P, with `estimates[i][j]` = y_ij and ε_{y,ij} = y_ij − x_j.
@@ -542,7 +592,7 @@ mod tests {
         assert!((&x - &p).norm() <= 1e-10 * p.norm());
         let min = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
         assert!((min(&re) - min(&eig)).abs() <= 1e-10 * min(&eig).abs());
-        let block = lyap_block_dense(&h).unwrap();
+        let block = lyap_block_dense(&h, &dense::to_faer(&h)).unwrap();
         assert!(
             (&block.p - &x).norm() == 0.0,
             "the eigenvector solution is the one kept"
@@ -563,7 +613,7 @@ mod tests {
             fast.is_none_or(|r| r > EIGENVECTOR_RESIDUAL_MAX),
             "the eigenvector path was accurate here ({fast:?}): not a test of the fallback"
         );
-        let block = lyap_block_dense(&h).unwrap();
+        let block = lyap_block_dense(&h, &dense::to_faer(&h)).unwrap();
         let (p, _) = solve_lyapunov(&h, &eye).unwrap();
         assert!(block.residual < 1e-14, "residual {}", block.residual);
         assert!((&block.p - &p).norm() <= 1e-12 * p.norm());
@@ -583,7 +633,8 @@ mod tests {
         };
         for j in [0, n / 2, n - 1] {
             let h = g.estimate_block(j);
-            let dense = lyap_block_dense(&h).expect("the large-block path solves it");
+            let dense =
+                lyap_block_dense(&h, &dense::to_faer(&h)).expect("the large-block path solves it");
             let eye = DMatrix::<f64>::identity(n, n);
             let (p, eig) = solve_lyapunov(&h, &eye).unwrap();
             let min_re = eig.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -633,7 +684,7 @@ mod tests {
                 "block {j} residual {}",
                 dense.residual
             );
-            let diagonal = diagonal_block(&h, j).unwrap();
+            let diagonal = diagonal_block(&h, &dense::to_faer(&h), j).unwrap();
             assert!(diagonal.residual == 0.0);
             let pm = diagonal.p.clone();
             let q = &pm * &h + h.transpose() * &pm;
@@ -661,6 +712,36 @@ mod tests {
                 diagonal.norm_ph >= reference.norm_ph * (1.0 - 1e-13),
                 "block {j} diagonal ‖PH‖"
             );
+        }
+    }
+
+    #[test]
+    fn one_pass_over_the_blocks_gives_what_each_strategy_gives_alone() {
+        // 6 players: the nalgebra path; 40: the faer path of both strategies
+        for n in [6, 40] {
+            let g = ring_with_weighted_chords(n);
+            let both = lemma1_both_with_blocks(&g);
+            for (strategy, outcome) in [PStrategy::Lyap, PStrategy::Diagonal].iter().zip(both) {
+                let alone = lemma1_with_blocks(&g, *strategy).unwrap();
+                let (summary, blocks) = outcome.unwrap();
+                assert_eq!(summary, alone.0, "{} at N = {n}", strategy.name());
+                assert_eq!(blocks, alone.1, "{} at N = {n}", strategy.name());
+                assert_eq!(summary.strategy, *strategy);
+            }
+        }
+        // nobody hears players 1 and 3 (0-based 0 and 2): H_0 = H_2 = L is singular, and each
+        // strategy names the first such block, 0, on every run
+        let mut a = DMatrix::<f64>::zeros(3, 3);
+        a[(0, 1)] = 1.0;
+        a[(2, 1)] = 1.0;
+        let g = Digraph::from_adjacency(a).unwrap();
+        for _ in 0..4 {
+            let [lyap, diagonal] = lemma1_both_with_blocks(&g);
+            assert_eq!(lyap.unwrap_err(), LyapunovError::Singular { block: 0 });
+            assert!(matches!(
+                diagonal.unwrap_err(),
+                LyapunovError::NoDiagonalCertificate { block: 0, .. }
+            ));
         }
     }
 }

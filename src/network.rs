@@ -154,7 +154,13 @@ impl Digraph {
     /// H_j = L + diag(a_{1j}, …, a_{Nj}): the block of H = L ⊗ I_N + B_0 that acts on every
     /// player's estimate of player j.
     pub fn estimate_block(&self, j: usize) -> DMatrix<f64> {
-        let mut h = self.laplacian();
+        self.estimate_block_of(self.laplacian(), j)
+    }
+
+    /// [`Self::estimate_block`] from the Laplacian L (computed once by callers that take all N
+    /// blocks).
+    pub fn estimate_block_of(&self, laplacian: DMatrix<f64>, j: usize) -> DMatrix<f64> {
+        let mut h = laplacian;
         for i in 0..self.players() {
             h[(i, i)] += self.adjacency[(i, j)];
         }

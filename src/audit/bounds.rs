@@ -6,7 +6,7 @@ use crate::config::TriggerKind;
 use crate::equilibrium::{self, Equilibrium};
 use crate::game::{game_constants, GameConstants};
 use crate::lyapunov::{
-    is_nonsingular_m_matrix, lemma1_with_blocks, quadratic_form_v2, LyapunovSummary, PStrategy,
+    is_nonsingular_m_matrix, lemma1_both_with_blocks, quadratic_form_v2, LyapunovSummary, PStrategy,
 };
 use crate::theorem::{
     corrected::corrected,
@@ -176,8 +176,12 @@ impl Lemma1 {
     pub fn of(problem: &Problem, strategy: PStrategy) -> Result<Self, Error> {
         let mut strategies = Vec::new();
         let mut selected = None;
-        for s in [PStrategy::Lyap, PStrategy::Diagonal] {
-            match lemma1_with_blocks(&problem.network, s) {
+        let outcomes = lemma1_both_with_blocks(&problem.network);
+        for (s, outcome) in [PStrategy::Lyap, PStrategy::Diagonal]
+            .into_iter()
+            .zip(outcomes)
+        {
+            match outcome {
                 Ok((summary, blocks)) => {
                     if s == strategy {
                         selected = Some((summary.clone(), blocks));
