@@ -383,11 +383,16 @@ fn block_certificate_of_the_periodic_law_holds_along_simulations() {
 fn block_certificates_at_short_check_periods_and_large_beta_verify() {
     let text = std::fs::read_to_string("examples/spectrum_access.toml").unwrap();
     // (on the node values the third gave 9.62e-5, against 1.11e-4 on the clock variables,
-    // taken first there: α·h = 4e-8 < CLOCK_VARIABLES_BELOW)
+    // taken first there: α·h = 4e-8 < CLOCK_VARIABLES_BELOW). With the jump cones posed once
+    // more at J = 1e4 and 1e2 (α·h < JUMP_RESCALE_BELOW): 0.011073 (0.01002 with J = 1 alone),
+    // 1.1235e-4 (9.42e-5), 1.1240e-4 (1.111e-4), and the last two rows, NOT VERIFIED with
+    // J = 1 alone, 1.0878e-4 and 1.0872e-4 (the loops' bound is 1.131e-4 at α = 1e-4)
     for (beta, alpha, h, rate_min) in [
-        (9900.0, 0.01, 4e-7, 0.009),
-        (100.0, 1e-4, 4e-5, 8e-5),
-        (10.0, 1e-4, 4e-4, 1.05e-4),
+        (9900.0, 0.01, 4e-7, 0.0105),
+        (100.0, 1e-4, 4e-5, 1.1e-4),
+        (10.0, 1e-4, 4e-4, 1.1e-4),
+        (300.0, 1e-4, 4e-6, 1.05e-4),
+        (9900.0, 1e-4, 4e-7, 1.05e-4),
     ] {
         let edited = text
             .replacen("alpha = 0.14", &format!("alpha = {alpha:?}"), 1)
@@ -420,6 +425,84 @@ fn block_certificates_at_short_check_periods_and_large_beta_verify() {
             "β = {beta}, h = {h}: rate {rate}, bound {bound}"
         );
     }
+}
+
+/// The event block certificate at β = 100, α = 1e-4, h = 4e-5, σ_i = 3.8e-5 (α·h = 4e-9):
+/// rate 1.0524e-4 and σ scale 9.34 measured with `--steps 4` (5.95e-5 and 1.64 with the jump
+/// cones at J = 1 alone), below the periodic loops' bound 1.131e-4.
+#[test]
+fn the_event_block_certificate_at_a_tiny_alpha_h() {
+    let text = std::fs::read_to_string("examples/spectrum_access.toml").unwrap();
+    let edited = text
+        .replacen("alpha = 0.14", "alpha = 1e-4", 1)
+        .replacen("beta = 1.5", "beta = 100.0", 1)
+        .replacen("sigma = \"0.8/d_in\"", "sigma = 3.8e-5", 1);
+    let p = Problem::from_toml_str(&edited).unwrap();
+    let r = certify(
+        &p,
+        &CertifyOptions {
+            mode: CertifyMode::Event,
+            structure: WStructure::Block,
+            bisection_steps: 4,
+            check_period: Some(4e-5),
+            period_search: false,
+            simulations: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(r.verified, "{:?}", r.rate_result.evidence);
+    let (rate, bound) = (r.rate.unwrap(), r.rate_result.rate_upper_bound);
+    assert!(
+        1e-4 <= rate && rate <= bound * (1.0 + 1e-9),
+        "rate {rate}, bound {bound}"
+    );
+    let scale = r.sigma_scale_max.unwrap();
+    assert!(scale >= 5.0, "σ scale {scale}");
+}
+
+/// The corrected theorem's own parameters on the example (what `bounds` suggests for it: β =
+/// 9900, α = 1e-4, σ_i = 3.8e-5, checks every 4e-7), α·h = 4e-11: the periodic block certificate
+/// verifies (before the jump cones' rescaling, `CertProblem::jump_scales`, Clarabel stopped at
+/// γ = 0 with AlmostPrimalInfeasible or a numerical error and nothing was certified), at the
+/// sampled theorem's rate for ‖z‖ to within 5 % (measured 1.0872e-4 against 1.0889e-4, upper
+/// bound 1.131e-4), and the configured h is inside the verified periods (h_max ≥ h: a
+/// certificate of a γ > 0 probe counts at γ = 0 when that probe failed).
+#[test]
+fn the_corrected_theorem_s_own_parameters_get_a_periodic_block_certificate() {
+    let text = std::fs::read_to_string("examples/spectrum_access.toml").unwrap();
+    let edited = text
+        .replacen("alpha = 0.14", "alpha = 1e-4", 1)
+        .replacen("beta = 1.5", "beta = 9900.0", 1)
+        .replacen("sigma = \"0.8/d_in\"", "sigma = 3.8e-5", 1);
+    let p = Problem::from_toml_str(&edited).unwrap();
+    let h = 4e-7;
+    let r = certify(
+        &p,
+        &CertifyOptions {
+            mode: CertifyMode::Periodic,
+            structure: WStructure::Block,
+            check_period: Some(h),
+            simulations: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(r.verified, "{:?}", r.rate_result.evidence);
+    let rate = r.rate.unwrap();
+    let bound = r.rate_result.rate_upper_bound;
+    let theorem = r.comparison.theorem1_corrected_rate.unwrap();
+    assert!(
+        0.95 * theorem <= rate && rate <= bound * (1.0 + 1e-9),
+        "rate {rate}, corrected theorem {theorem}, bound {bound}"
+    );
+    let sampled = r.sampled.unwrap();
+    assert!(sampled.verified_at_check_period);
+    let h_max = sampled.h_max.unwrap();
+    assert!(
+        h_max >= h,
+        "h_max {h_max} below the verified check period {h}"
+    );
 }
 
 /// The block certificate of the event law (proofs/certify.md §11, `--structure block --mode

@@ -210,35 +210,60 @@ pub fn attempt_with_point(
     cp: &CertProblem,
     gamma: f64,
 ) -> Result<search::ProbeOutcome, CertifyError> {
-    let primary = cp.solver_variables();
-    let first = attempt_on(cp, gamma, primary)?;
-    if first.evidence.verified || first.primal_infeasible || !cp.has_clock_variables() {
-        return Ok(first.into_probe());
+    // each jump normalisation in turn until one verifies (Clarabel's infeasibility is not a
+    // proof here, see `problem::JUMP_RESCALE_BELOW`); the evidence of whichever run came last,
+    // with every run counted
+    let mut earlier: Option<Evidence> = None;
+    let mut outcome = None;
+    for &jump_scale in cp.jump_scales() {
+        let mut attempt = attempt_posed(cp, gamma, jump_scale)?;
+        if let Some(e) = &earlier {
+            attempt.add_runs(e);
+        }
+        let verified = attempt.evidence.verified;
+        earlier = Some(attempt.evidence.clone());
+        outcome = Some(attempt);
+        if verified {
+            break;
+        }
     }
-    // a sampled block certificate that failed without a proof of infeasibility: once more on the
-    // other solver variables, the evidence of whichever run came last
+    outcome
+        .map(Attempt::into_probe)
+        .ok_or_else(|| CertifyError::Inconsistent("no jump normalisation to try".into()))
+}
+
+/// [`attempt_with_point`] at one jump normalisation: the solver variables of
+/// [`CertProblem::solver_variables`], and for a sampled block certificate that failed without a
+/// proof of infeasibility once more on the other ones.
+#[cfg(feature = "sdp")]
+fn attempt_posed(cp: &CertProblem, gamma: f64, jump_scale: f64) -> Result<Attempt, CertifyError> {
+    let posing = |variables| sdp::Posing {
+        variables,
+        jump_scale,
+    };
+    let primary = cp.solver_variables();
+    let first = attempt_on(cp, gamma, posing(primary))?;
+    if first.evidence.verified || first.primal_infeasible || !cp.has_clock_variables() {
+        return Ok(first);
+    }
     let other = match primary {
         sdp::SolverVariables::Nodes => sdp::SolverVariables::Clock,
         sdp::SolverVariables::Clock => sdp::SolverVariables::Nodes,
     };
-    let mut second = attempt_on(cp, gamma, other)?;
+    let mut second = attempt_on(cp, gamma, posing(other))?;
     second.add_runs(&first.evidence);
-    Ok(second.into_probe())
+    Ok(second)
 }
 
-/// [`attempt_with_point`] on one choice of solver variables: the early-stopped run, then (unless
-/// it verified or proved infeasibility) the converged one.
+/// [`attempt_with_point`] posed one way: the early-stopped run, then (unless it verified or
+/// proved infeasibility) the converged one.
 #[cfg(feature = "sdp")]
-fn attempt_on(
-    cp: &CertProblem,
-    gamma: f64,
-    variables: sdp::SolverVariables,
-) -> Result<Attempt, CertifyError> {
-    let first = attempt_at_depth(cp, gamma, sdp::SolveDepth::FirstFeasible, variables)?;
+fn attempt_on(cp: &CertProblem, gamma: f64, posing: sdp::Posing) -> Result<Attempt, CertifyError> {
+    let first = attempt_at_depth(cp, gamma, sdp::SolveDepth::FirstFeasible, posing)?;
     if first.evidence.verified || first.primal_infeasible {
         return Ok(first);
     }
-    let mut converged = attempt_at_depth(cp, gamma, sdp::SolveDepth::Converged, variables)?;
+    let mut converged = attempt_at_depth(cp, gamma, sdp::SolveDepth::Converged, posing)?;
     converged.add_runs(&first.evidence);
     Ok(converged)
 }
@@ -272,9 +297,9 @@ fn attempt_at_depth(
     cp: &CertProblem,
     gamma: f64,
     depth: sdp::SolveDepth,
-    variables: sdp::SolverVariables,
+    posing: sdp::Posing,
 ) -> Result<Attempt, CertifyError> {
-    let out = sdp::solve_with(cp, gamma, depth, variables)?;
+    let out = sdp::solve_with(cp, gamma, depth, posing)?;
     let mut ev = verify_solution(cp, &out.x, gamma);
     let x = out.x;
     ev.solver_status = out.status;

@@ -167,6 +167,21 @@ struct Triplets {
     vals: Vec<f64>,
 }
 
+/// A cone's terms (p, q, var, coefficient) with every coefficient multiplied by `factor`
+/// (the same terms when `factor` = 1).
+pub(crate) fn scaled(
+    terms: Vec<(usize, usize, usize, f64)>,
+    factor: f64,
+) -> Vec<(usize, usize, usize, f64)> {
+    if factor == 1.0 {
+        return terms;
+    }
+    terms
+        .into_iter()
+        .map(|(p, q, v, c)| (p, q, v, c * factor))
+        .collect()
+}
+
 /// A constraint system s = b − A x, s ∈ 𝒦, built cone by cone (the block certificates' reduced
 /// SDPs, whose cones are not [`CertProblem`] blocks). Entries on the same (row, column) add up.
 /// The solver works on x̂ with x = T x̂ (`vars`, a [`Substitution`]).
@@ -371,7 +386,27 @@ fn single_threaded_blas() {
 
 /// Solves the feasibility SDP at rate γ. `Err` only when the problem could not be set up.
 pub fn solve(cp: &CertProblem, gamma: f64, depth: SolveDepth) -> Result<SdpOutcome, CertifyError> {
-    solve_with(cp, gamma, depth, SolverVariables::Nodes)
+    solve_with(cp, gamma, depth, Posing::DEFAULT)
+}
+
+/// How a sampled block certificate's reduced SDP is posed to Clarabel (the other LMIs are posed
+/// one way and ignore this). No choice changes what is proved: the point Clarabel returns is
+/// verified on the full blocks either way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Posing {
+    pub variables: SolverVariables,
+    /// J of the jump cones' normalisation J · (jump form) ⪰ I (J = 1: the jump form ⪰ I). The
+    /// SDP is homogeneous, so J changes only which of its cones binds, and with it the size of
+    /// the point Clarabel must reach (proofs/certify.md §10, "Jump normalisation").
+    pub jump_scale: f64,
+}
+
+impl Posing {
+    /// Node values, jump form ⪰ I.
+    pub const DEFAULT: Posing = Posing {
+        variables: SolverVariables::Nodes,
+        jump_scale: 1.0,
+    };
 }
 
 /// The solver's variables for the clock-dependent P_X(s) of the sampled block certificates
@@ -389,20 +424,19 @@ pub enum SolverVariables {
     Clock,
 }
 
-/// [`solve`] on the given solver variables.
+/// [`solve`] posed as `posing` says.
 pub fn solve_with(
     cp: &CertProblem,
     gamma: f64,
     depth: SolveDepth,
-    variables: SolverVariables,
+    posing: Posing,
 ) -> Result<SdpOutcome, CertifyError> {
     let threads = solver_threads(cp);
-    let clock = variables == SolverVariables::Clock;
     if let super::LmiKind::SampledBlock(b) = &cp.lmi {
-        return super::sampled::block::solve(&cp.sys, b, gamma, depth, threads, clock);
+        return super::sampled::block::solve(&cp.sys, b, gamma, depth, threads, posing);
     }
     if let super::LmiKind::SampledBlockEvent(b) = &cp.lmi {
-        return super::sampled::block_event::solve(&cp.sys, b, gamma, depth, threads, clock);
+        return super::sampled::block_event::solve(&cp.sys, b, gamma, depth, threads, posing);
     }
     if cp.structure() == WStructure::Block {
         return super::block::solve(cp, gamma, depth);

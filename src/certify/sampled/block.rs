@@ -645,7 +645,7 @@ mod solve {
         gamma: f64,
         depth: SolveDepth,
         threads: usize,
-        clock: bool,
+        posing: sdp::Posing,
     ) -> Result<SdpOutcome, CertifyError> {
         let n = sys.n;
         let k = lmi.segments;
@@ -673,7 +673,7 @@ mod solve {
             linear.push((vec![(lmi.theta(j), d_min)], 1.0));
             bld.vars.scale[lmi.theta(j)] = 1.0 / d_min;
         }
-        if clock {
+        if posing.variables == sdp::SolverVariables::Clock {
             let first = |node| lmi.p(node, 0, 0);
             bld.vars.clock(first(1), k, lmi.h, first);
         }
@@ -735,7 +735,7 @@ mod solve {
         }
         let mut t = Vec::new();
         lmi.emit_jump(sys, &mut Hub { n, out: &mut t });
-        bld.psd(2 * n, 1.0, &t);
+        bld.psd(2 * n, 1.0, &sdp::scaled(t, posing.jump_scale));
         for v in lmi.nonnegative() {
             linear.push((vec![(v, 1.0)], 0.0));
         }
@@ -959,15 +959,22 @@ mod tests {
                 crate::certify::sampled::periodic_rate(&sys, &DVector::from_element(sys.n, k), h)
             })
             .fold(f64::INFINITY, f64::min);
-        // on P_X's node values and on the clock variables
-        for clock in [false, true] {
-            for gamma in [0.0, 0.02] {
-                let out = solve(&sys, &lmi, gamma, SolveDepth::Converged, 1, clock).unwrap();
-                let ev = crate::certify::verify_solution(&cp, &out.x, gamma);
-                assert!(ev.verified, "clock {clock}, γ = {gamma}: {:?}", ev.failure);
+        // on P_X's node values and on the clock variables, with the jump form ⪰ I and scaled
+        use crate::certify::sdp::{Posing, SolverVariables};
+        for variables in [SolverVariables::Nodes, SolverVariables::Clock] {
+            for jump_scale in [1.0, 1e2, 1e4] {
+                let posing = Posing {
+                    variables,
+                    jump_scale,
+                };
+                for gamma in [0.0, 0.02] {
+                    let out = solve(&sys, &lmi, gamma, SolveDepth::Converged, 1, posing).unwrap();
+                    let ev = crate::certify::verify_solution(&cp, &out.x, gamma);
+                    assert!(ev.verified, "{posing:?}, γ = {gamma}: {:?}", ev.failure);
+                }
+                let out = solve(&sys, &lmi, 1.05 * ub, SolveDepth::Converged, 1, posing).unwrap();
+                assert!(!crate::certify::verify_solution(&cp, &out.x, 1.05 * ub).verified);
             }
-            let out = solve(&sys, &lmi, 1.05 * ub, SolveDepth::Converged, 1, clock).unwrap();
-            assert!(!crate::certify::verify_solution(&cp, &out.x, 1.05 * ub).verified);
         }
     }
 }

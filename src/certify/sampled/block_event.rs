@@ -693,7 +693,7 @@ mod solve {
         gamma: f64,
         depth: SolveDepth,
         threads: usize,
-        clock: bool,
+        posing: sdp::Posing,
     ) -> Result<SdpOutcome, CertifyError> {
         let n = sys.n;
         let lay = lmi.lay;
@@ -728,7 +728,7 @@ mod solve {
             bld.vars.scale[lmi.theta(j)] = 1.0 / d_p;
             bld.vars.scale[lmi.phi(j)] = 1.0 / d_u;
         }
-        if clock {
+        if posing.variables == sdp::SolverVariables::Clock {
             let first = |node| lmi.px(node, 0, 0);
             bld.vars.clock(first(1), k, lmi.h, first);
         }
@@ -802,14 +802,14 @@ mod solve {
             t.push((n + j, 2 * n + j, z(j, 1), -1.0));
             t.push((2 * n + j, 2 * n + j, z(j, 2), -1.0));
         }
-        bld.psd(3 * n, 1.0, &t);
+        bld.psd(3 * n, 1.0, &sdp::scaled(t, posing.jump_scale));
         for j in 0..n {
             let (mut t, out) = jump_block_terms(sys, lmi, j);
             stray |= out;
             t.push((3 * n, 3 * n, z(j, 0), 1.0));
             t.push((3 * n, 3 * n + 1, z(j, 1), 1.0));
             t.push((3 * n + 1, 3 * n + 1, z(j, 2), 1.0));
-            bld.psd(3 * n + 2, 1.0, &t);
+            bld.psd(3 * n + 2, 1.0, &sdp::scaled(t, posing.jump_scale));
         }
         if stray {
             // the decomposition would drop terms: never hand Clarabel a different problem

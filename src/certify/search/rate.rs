@@ -58,7 +58,8 @@ pub struct RateSearch<'a> {
     pub best: Option<Evidence>,
     /// Evidence of the first failure (reported when nothing verifies).
     pub first_failure: Option<Evidence>,
-    /// The point of the γ = 0 certificate (reused by the σ search, which needs exactly it).
+    /// The point of a certificate verified at γ = 0 (the γ = 0 probe's, or a γ > 0 point's
+    /// re-checked at γ = 0 when that probe failed), reused by the σ and h searches.
     pub zero_point: Option<Vec<f64>>,
     failures: Vec<f64>,
     /// Points of the certificates verified since the last [`RateSearch::take_verified`].
@@ -156,6 +157,13 @@ impl Search for RateSearch<'_> {
                 if gamma == 0.0 {
                     self.zero_point = Some(out.x.clone());
                 } else {
+                    // a certificate at γ > 0 is one at γ = 0 (W ⪰ 0 is among its blocks), so
+                    // where the γ = 0 probe itself failed (Clarabel is not monotone in γ near
+                    // its limits) the configured σ_i and h are still verified: re-checked at
+                    // γ = 0, its point serves the σ and h searches
+                    if self.zero_point.is_none() && verify_solution(self.cp, &out.x, 0.0).verified {
+                        self.zero_point = Some(out.x.clone());
+                    }
                     self.verified_points.push(out.x.clone());
                 }
                 let ev = extend_rate(self.cp, &out.x, out.evidence);
@@ -181,5 +189,44 @@ impl Search for RateSearch<'_> {
         if !(self.hi > self.lo) {
             self.hi = self.lo;
         }
+    }
+}
+
+#[cfg(all(test, feature = "sdp"))]
+mod tests {
+    use super::*;
+    use crate::certify::lmi::LqSystem;
+
+    /// When the γ = 0 probe fails and a γ > 0 probe verifies, the configured σ_i and h are
+    /// verified all the same: the γ > 0 point, re-checked at γ = 0, becomes the zero point the σ
+    /// and h searches start from. A point that does not pass at γ = 0 is never taken, whatever
+    /// its probe's flag says.
+    #[test]
+    fn a_certificate_at_a_positive_rate_stands_in_for_a_failed_zero_probe() {
+        let text = include_str!("../../../examples/spectrum_access.toml")
+            .replace("beta = 1.5", "beta = 10.0");
+        let problem = crate::config::Problem::from_toml_str(&text).unwrap();
+        let (m, _) = crate::certify::lq_data(&problem).unwrap();
+        let sys = LqSystem::new(m, &problem.network, 0.14, 10.0);
+        let cp = CertProblem::sampled_block(sys, 0.005, 1, 10.0, vec![1.0; 5]);
+        let point = crate::certify::attempt_with_point(&cp, 0.02).unwrap();
+        assert!(point.evidence.verified, "{:?}", point.evidence.failure);
+        let zeros = vec![0.0; point.x.len()];
+        let failed = || ProbeOutcome {
+            evidence: verify_solution(&cp, &zeros, 0.0),
+            x: zeros.clone(),
+        };
+        assert!(!failed().evidence.verified);
+        let mut rs = RateSearch::new(&cp, 4);
+        let x = point.x.clone();
+        rs.record(vec![(0.0, failed()), (0.02, point)]);
+        assert_eq!(rs.zero_point.as_deref(), Some(x.as_slice()));
+        assert!(rs.lo >= 0.02);
+        // a "verified" outcome whose point is not a certificate
+        let mut bogus = failed();
+        bogus.evidence.verified = true;
+        let mut rs = RateSearch::new(&cp, 4);
+        rs.record(vec![(0.0, failed()), (0.02, bogus)]);
+        assert!(rs.zero_point.is_none());
     }
 }
