@@ -104,6 +104,19 @@ fn example() -> Problem {
     Problem::from_path(Path::new("examples/spectrum_access.toml")).unwrap()
 }
 
+/// The example with α, β and σ_i = 3.8e-5 (what `bounds` suggests for it), written into its
+/// file and validated.
+fn example_at(alpha: f64, beta: f64) -> Problem {
+    let text = std::fs::read_to_string("examples/spectrum_access.toml").unwrap();
+    let edited = text
+        .replacen("alpha = 0.14", &format!("alpha = {alpha:?}"), 1)
+        .replacen("beta = 1.5", &format!("beta = {beta:?}"), 1)
+        .replacen("sigma = \"0.8/d_in\"", "sigma = 3.8e-5", 1);
+    let p = Problem::from_toml_str(&edited).unwrap();
+    assert_eq!((p.algorithm.alpha, p.algorithm.beta), (alpha, beta));
+    p
+}
+
 fn system(p: &Problem) -> LqSystem {
     let (m, _) = p.game.cost.affine().unwrap();
     LqSystem::new(m, &p.network, p.algorithm.alpha, p.algorithm.beta)
@@ -381,10 +394,9 @@ fn block_certificate_of_the_periodic_law_holds_along_simulations() {
 /// at γ = 0.
 #[test]
 fn block_certificates_at_short_check_periods_and_large_beta_verify() {
-    let text = std::fs::read_to_string("examples/spectrum_access.toml").unwrap();
     // (on the node values the third gave 9.62e-5, against 1.11e-4 on the clock variables,
     // taken first there: α·h = 4e-8 < CLOCK_VARIABLES_BELOW). With the jump cones posed once
-    // more at J = 1e4 and 1e2 (α·h < JUMP_RESCALE_BELOW): 0.011073 (0.01002 with J = 1 alone),
+    // more at J = 1e4, 1e6 and 1e2 (α·h < JUMP_RESCALE_BELOW): 0.011073 (0.01002 with J = 1 alone),
     // 1.1235e-4 (9.42e-5), 1.1240e-4 (1.111e-4), and the last two rows, NOT VERIFIED with
     // J = 1 alone, 1.0878e-4 and 1.0872e-4 (the loops' bound is 1.131e-4 at α = 1e-4)
     for (beta, alpha, h, rate_min) in [
@@ -394,12 +406,7 @@ fn block_certificates_at_short_check_periods_and_large_beta_verify() {
         (300.0, 1e-4, 4e-6, 1.05e-4),
         (9900.0, 1e-4, 4e-7, 1.05e-4),
     ] {
-        let edited = text
-            .replacen("alpha = 0.14", &format!("alpha = {alpha:?}"), 1)
-            .replacen("beta = 1.5", &format!("beta = {beta:?}"), 1)
-            .replacen("sigma = \"0.8/d_in\"", "sigma = 3.8e-5", 1);
-        let p = Problem::from_toml_str(&edited).unwrap();
-        assert_eq!((p.algorithm.alpha, p.algorithm.beta), (alpha, beta));
+        let p = example_at(alpha, beta);
         let r = certify(
             &p,
             &CertifyOptions {
@@ -432,12 +439,7 @@ fn block_certificates_at_short_check_periods_and_large_beta_verify() {
 /// cones at J = 1 alone), below the periodic loops' bound 1.131e-4.
 #[test]
 fn the_event_block_certificate_at_a_tiny_alpha_h() {
-    let text = std::fs::read_to_string("examples/spectrum_access.toml").unwrap();
-    let edited = text
-        .replacen("alpha = 0.14", "alpha = 1e-4", 1)
-        .replacen("beta = 1.5", "beta = 100.0", 1)
-        .replacen("sigma = \"0.8/d_in\"", "sigma = 3.8e-5", 1);
-    let p = Problem::from_toml_str(&edited).unwrap();
+    let p = example_at(1e-4, 100.0);
     let r = certify(
         &p,
         &CertifyOptions {
@@ -470,12 +472,7 @@ fn the_event_block_certificate_at_a_tiny_alpha_h() {
 /// certificate of a γ > 0 probe counts at γ = 0 when that probe failed).
 #[test]
 fn the_corrected_theorem_s_own_parameters_get_a_periodic_block_certificate() {
-    let text = std::fs::read_to_string("examples/spectrum_access.toml").unwrap();
-    let edited = text
-        .replacen("alpha = 0.14", "alpha = 1e-4", 1)
-        .replacen("beta = 1.5", "beta = 9900.0", 1)
-        .replacen("sigma = \"0.8/d_in\"", "sigma = 3.8e-5", 1);
-    let p = Problem::from_toml_str(&edited).unwrap();
+    let p = example_at(1e-4, 9900.0);
     let h = 4e-7;
     let r = certify(
         &p,

@@ -437,11 +437,15 @@ pub fn certify(problem: &Problem, options: &CertifyOptions) -> Result<CertifyRep
             search_segments,
         )
     };
-    let mut sigma_search = (mode == CertifyMode::Event && options.sigma_scale)
-        .then(|| search::SigmaSearch::new(&sigma_at, rs.zero_point.as_deref()));
+    let mut sigma_search = (mode == CertifyMode::Event && options.sigma_scale).then(|| {
+        search::SigmaSearch::new(&sigma_at, rs.zero_point.as_deref())
+            .preferring_jump(rs.preferred_jump)
+    });
     let searching_h = mode.is_sampled() && options.period_search;
-    let mut period_search = searching_h
-        .then(|| search::PeriodSearch::new(&period_at, h, rs.zero_point.as_deref(), h_upper));
+    let mut period_search = searching_h.then(|| {
+        search::PeriodSearch::new(&period_at, h, rs.zero_point.as_deref(), h_upper)
+            .preferring_jump(rs.preferred_jump)
+    });
     run_searches(&mut rs, sigma_search.as_mut(), period_search.as_mut(), &bar)?;
     let configured = rs.zero_point.is_some();
     let rate_result = rate_result(rs);

@@ -210,12 +210,30 @@ pub fn attempt_with_point(
     cp: &CertProblem,
     gamma: f64,
 ) -> Result<search::ProbeOutcome, CertifyError> {
+    attempt_with_point_preferring(cp, gamma, None)
+}
+
+/// [`attempt_with_point`] trying the jump normalisation `preferred` first when it is one of
+/// `cp`'s ([`CertProblem::jump_scales`]), then the others in their order: the searches pass the
+/// one that verified last, so that a problem that needs J = 1e6 does not pay for the failing
+/// normalisations at every probe. Only the cost and which point is found depend on it.
+#[cfg(feature = "sdp")]
+pub fn attempt_with_point_preferring(
+    cp: &CertProblem,
+    gamma: f64,
+    preferred: Option<f64>,
+) -> Result<search::ProbeOutcome, CertifyError> {
+    let scales = cp.jump_scales();
+    let first = preferred.filter(|p| scales.contains(p));
+    let order = first
+        .into_iter()
+        .chain(scales.iter().copied().filter(|&j| Some(j) != first));
     // each jump normalisation in turn until one verifies (Clarabel's infeasibility is not a
     // proof here, see `problem::JUMP_RESCALE_BELOW`); the evidence of whichever run came last,
     // with every run counted
     let mut earlier: Option<Evidence> = None;
     let mut outcome = None;
-    for &jump_scale in cp.jump_scales() {
+    for jump_scale in order {
         let mut attempt = attempt_posed(cp, gamma, jump_scale)?;
         if let Some(e) = &earlier {
             attempt.add_runs(e);
@@ -280,6 +298,7 @@ impl Attempt {
         search::ProbeOutcome {
             evidence: self.evidence,
             x: self.x,
+            jump_scale: self.jump_scale,
         }
     }
 }
@@ -289,6 +308,7 @@ struct Attempt {
     evidence: Evidence,
     x: Vec<f64>,
     primal_infeasible: bool,
+    jump_scale: f64,
 }
 
 /// One Clarabel run at γ to the given depth, verified.
@@ -310,12 +330,23 @@ fn attempt_at_depth(
         primal_infeasible: out.primal_infeasible,
         evidence: ev,
         x,
+        jump_scale: posing.jump_scale,
     })
 }
 
 /// Without the `sdp` feature there is no solver.
 #[cfg(not(feature = "sdp"))]
 pub fn attempt(_cp: &CertProblem, _gamma: f64) -> Result<Evidence, CertifyError> {
+    Err(sdp_missing())
+}
+
+/// Without the `sdp` feature there is no solver.
+#[cfg(not(feature = "sdp"))]
+pub fn attempt_with_point_preferring(
+    _cp: &CertProblem,
+    _gamma: f64,
+    _preferred: Option<f64>,
+) -> Result<search::ProbeOutcome, CertifyError> {
     Err(sdp_missing())
 }
 

@@ -32,12 +32,14 @@ use serde::Serialize;
 pub const CLOCK_VARIABLES_BELOW: f64 = 1e-5;
 
 /// Below this α·h a sampled block certificate's probe that fails is posed again with its jump
-/// cones scaled by 1e2, then 1e4 ([`CertProblem::jump_scales`]). There P_X changes by a relative
+/// cones scaled by 1e4, 1e6, then 1e2 ([`CertProblem::jump_scales`]; the searches start from the
+/// last one that verified). There P_X changes by a relative
 /// ~α·h over a check, so the jump form (P_X(h) − P_X(0) on ε_x) is that much smaller than P_X,
 /// and with J = 1 only points with P_X ~ 1/(α·h) satisfy it: Clarabel, whose infeasibility test
 /// rules out only points of moderate size, stopped at γ = 0 with (Almost)PrimalInfeasible or a
-/// numerical error on the example at β = 9900, α = 1e-4, h = 4e-7 (now 1.087e-4) and β = 300,
-/// h = 4e-6 (now 1.088e-4). No scale is best everywhere (measured, proofs/certify.md §10), hence
+/// numerical error on the example at β = 9900, α = 1e-4, h = 4e-7 (now 1.087e-4, with J = 1e4)
+/// and β = 300, h = 4e-6 (now 1.088e-4), and on `proofs/data/sa20.toml` (now 1.057e-4, with
+/// J = 1e6). No scale is best everywhere (measured, proofs/certify.md §10), hence
 /// a fallback, not a new default; above this α·h (`proofs/data/g10.toml`, g20: 2.5e-4) nothing
 /// changes.
 pub const JUMP_RESCALE_BELOW: f64 = 1e-7;
@@ -348,12 +350,12 @@ impl CertProblem {
     }
 
     /// The jump normalisations a probe is posed with, in order, until one verifies
-    /// (`sdp::Posing::jump_scale`): 1, and below [`JUMP_RESCALE_BELOW`] also 1e2 and 1e4 for the
-    /// sampled block certificates.
+    /// (`sdp::Posing::jump_scale`): 1, and below [`JUMP_RESCALE_BELOW`] also 1e4, 1e6 and 1e2
+    /// for the sampled block certificates.
     pub fn jump_scales(&self) -> &'static [f64] {
         match self.check_period() {
             Some(h) if self.has_clock_variables() && self.sys.alpha * h < JUMP_RESCALE_BELOW => {
-                &[1.0, 1e4, 1e2]
+                &[1.0, 1e4, 1e6, 1e2]
             }
             _ => &[1.0],
         }
@@ -747,8 +749,8 @@ mod tests {
             CertProblem::sampled_block_event(sys(alpha), h, 1, vec![1e-5; 2], 10.0, vec![1.0; 2])
         };
         // α·h = 4e-11 and 2e-8 (below), 2e-7 and 2.5e-4 (above)
-        assert_eq!(block(1e-4, 4e-7).jump_scales(), &[1.0, 1e4, 1e2]);
-        assert_eq!(event(1e-4, 2e-4).jump_scales(), &[1.0, 1e4, 1e2]);
+        assert_eq!(block(1e-4, 4e-7).jump_scales(), &[1.0, 1e4, 1e6, 1e2]);
+        assert_eq!(event(1e-4, 2e-4).jump_scales(), &[1.0, 1e4, 1e6, 1e2]);
         assert_eq!(block(1e-3, 2e-4).jump_scales(), &[1.0]);
         assert_eq!(event(0.05, 0.005).jump_scales(), &[1.0]);
         let star = CertProblem::sampled(

@@ -46,6 +46,9 @@ const EXTENSION_FRACTION: f64 = 0.95;
 pub struct ProbeOutcome {
     pub evidence: Evidence,
     pub x: Vec<f64>,
+    /// The jump normalisation of the run reported (`sdp::Posing::jump_scale`; 1 for every LMI
+    /// posed one way). A search tries the last one that verified first at its next probes.
+    pub jump_scale: f64,
 }
 
 /// One of the searches: proposes the probes of the next round and records their outcomes.

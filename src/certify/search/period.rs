@@ -80,9 +80,17 @@ pub struct PeriodSearch<'a> {
     at_once: usize,
     pub solves: usize,
     pub solver_seconds: f64,
+    /// The jump normalisation of the last verified probe, tried first at the next ones.
+    pub preferred_jump: Option<f64>,
 }
 
 impl<'a> PeriodSearch<'a> {
+    /// The search, trying the jump normalisation `j` first (the rate search's last verified).
+    pub fn preferring_jump(mut self, j: Option<f64>) -> Self {
+        self.preferred_jump = j;
+        self
+    }
+
     /// `configured`: the verdict at h = `start` with its point (the γ = 0 solve of the rate
     /// search, possibly with another clock parametrisation: then its point is not extended);
     /// `upper_bound`: see [`crate::certify::sampled::period_upper_bound`].
@@ -115,6 +123,7 @@ impl<'a> PeriodSearch<'a> {
             at_once: cp_at(start).solves_at_once(),
             solves: 0,
             solver_seconds: 0.0,
+            preferred_jump: None,
         };
         search.close_if_capped();
         search
@@ -164,7 +173,7 @@ impl Search for PeriodSearch<'_> {
     }
 
     fn solve(&self, h: f64) -> Result<ProbeOutcome, Error> {
-        crate::certify::attempt_with_point(&(self.cp_at)(h), 0.0)
+        crate::certify::attempt_with_point_preferring(&(self.cp_at)(h), 0.0, self.preferred_jump)
     }
 
     fn solves_at_once(&self) -> usize {
@@ -172,6 +181,9 @@ impl Search for PeriodSearch<'_> {
     }
 
     fn record(&mut self, outcomes: Vec<(f64, ProbeOutcome)>) {
+        if let Some(out) = outcomes.iter().rev().find(|(_, o)| o.evidence.verified) {
+            self.preferred_jump = Some(out.1.jump_scale);
+        }
         let (cp_at, cap) = (self.cp_at, self.upper_bound);
         let best = &mut self.best;
         let (solves, seconds) = (&mut self.solves, &mut self.solver_seconds);

@@ -66,6 +66,8 @@ pub struct RateSearch<'a> {
     verified_points: Vec<Vec<f64>>,
     pub solves: usize,
     pub solver_seconds: f64,
+    /// The jump normalisation of the last verified probe, tried first at the next ones.
+    pub preferred_jump: Option<f64>,
 }
 
 impl<'a> RateSearch<'a> {
@@ -97,6 +99,7 @@ impl<'a> RateSearch<'a> {
             verified_points: Vec::new(),
             solves: 0,
             solver_seconds: 0.0,
+            preferred_jump: None,
         }
     }
 
@@ -142,7 +145,7 @@ impl Search for RateSearch<'_> {
     }
 
     fn solve(&self, gamma: f64) -> Result<ProbeOutcome, Error> {
-        crate::certify::attempt_with_point(self.cp, gamma)
+        crate::certify::attempt_with_point_preferring(self.cp, gamma, self.preferred_jump)
     }
 
     fn solves_at_once(&self) -> usize {
@@ -154,6 +157,7 @@ impl Search for RateSearch<'_> {
             self.solves += 1;
             self.solver_seconds += out.evidence.solver_seconds;
             if out.evidence.verified {
+                self.preferred_jump = Some(out.jump_scale);
                 if gamma == 0.0 {
                     self.zero_point = Some(out.x.clone());
                 } else {
@@ -215,6 +219,7 @@ mod tests {
         let failed = || ProbeOutcome {
             evidence: verify_solution(&cp, &zeros, 0.0),
             x: zeros.clone(),
+            jump_scale: 1.0,
         };
         assert!(!failed().evidence.verified);
         let mut rs = RateSearch::new(&cp, 4);

@@ -61,6 +61,8 @@ pub struct SigmaSearch<'a> {
     at_once: usize,
     pub solves: usize,
     pub solver_seconds: f64,
+    /// The jump normalisation of the last verified probe, tried first at the next ones.
+    pub preferred_jump: Option<f64>,
 }
 
 impl<'a> SigmaSearch<'a> {
@@ -82,7 +84,14 @@ impl<'a> SigmaSearch<'a> {
             at_once: cp_at(1.0).solves_at_once(),
             solves: 0,
             solver_seconds: 0.0,
+            preferred_jump: None,
         }
+    }
+
+    /// The search, trying the jump normalisation `j` first (the rate search's last verified).
+    pub fn preferring_jump(mut self, j: Option<f64>) -> Self {
+        self.preferred_jump = j;
+        self
     }
 
     /// A certificate of the rate search (s = 1, some γ > 0) also holds at γ = 0, with slack:
@@ -112,7 +121,7 @@ impl Search for SigmaSearch<'_> {
     }
 
     fn solve(&self, s: f64) -> Result<ProbeOutcome, Error> {
-        crate::certify::attempt_with_point(&(self.cp_at)(s), 0.0)
+        crate::certify::attempt_with_point_preferring(&(self.cp_at)(s), 0.0, self.preferred_jump)
     }
 
     fn solves_at_once(&self) -> usize {
@@ -120,6 +129,9 @@ impl Search for SigmaSearch<'_> {
     }
 
     fn record(&mut self, outcomes: Vec<(f64, ProbeOutcome)>) {
+        if let Some(out) = outcomes.iter().rev().find(|(_, o)| o.evidence.verified) {
+            self.preferred_jump = Some(out.1.jump_scale);
+        }
         let cp_at = self.cp_at;
         let (solves, seconds) = (&mut self.solves, &mut self.solver_seconds);
         self.bracket.record(solves, seconds, outcomes, |b, s, out| {
