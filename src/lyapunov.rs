@@ -352,10 +352,14 @@ pub fn lemma1_with_blocks(
 }
 
 /// [`lemma1_with_blocks`] for both strategies ([`PStrategy::Lyap`], then
-/// [`PStrategy::Diagonal`]), in one parallel pass over the blocks: each H_j is built once, and
-/// the pass has one tail instead of two.
-pub fn lemma1_both_with_blocks(network: &Digraph) -> [Result<Lemma1Blocks, LyapunovError>; 2] {
-    lemma1_for(network, [PStrategy::Lyap, PStrategy::Diagonal])
+/// [`PStrategy::Diagonal`]), each beside its outcome, in one parallel pass over the blocks: each
+/// H_j is built once, and the pass has one tail instead of two.
+pub fn lemma1_both_with_blocks(
+    network: &Digraph,
+) -> [(PStrategy, Result<Lemma1Blocks, LyapunovError>); 2] {
+    let strategies = [PStrategy::Lyap, PStrategy::Diagonal];
+    let [lyap, diagonal] = lemma1_for(network, strategies);
+    [(strategies[0], lyap), (strategies[1], diagonal)]
 }
 
 /// Lemma 1 for each of `strategies`, block by block in one parallel loop. A strategy that
@@ -721,12 +725,16 @@ mod tests {
         for n in [6, 40] {
             let g = ring_with_weighted_chords(n);
             let both = lemma1_both_with_blocks(&g);
-            for (strategy, outcome) in [PStrategy::Lyap, PStrategy::Diagonal].iter().zip(both) {
-                let alone = lemma1_with_blocks(&g, *strategy).unwrap();
+            assert_eq!(
+                both.each_ref().map(|b| b.0),
+                [PStrategy::Lyap, PStrategy::Diagonal]
+            );
+            for (strategy, outcome) in both {
+                let alone = lemma1_with_blocks(&g, strategy).unwrap();
                 let (summary, blocks) = outcome.unwrap();
                 assert_eq!(summary, alone.0, "{} at N = {n}", strategy.name());
                 assert_eq!(blocks, alone.1, "{} at N = {n}", strategy.name());
-                assert_eq!(summary.strategy, *strategy);
+                assert_eq!(summary.strategy, strategy);
             }
         }
         // nobody hears players 1 and 3 (0-based 0 and 2): H_0 = H_2 = L is singular, and each
@@ -736,7 +744,7 @@ mod tests {
         a[(2, 1)] = 1.0;
         let g = Digraph::from_adjacency(a).unwrap();
         for _ in 0..4 {
-            let [lyap, diagonal] = lemma1_both_with_blocks(&g);
+            let [(_, lyap), (_, diagonal)] = lemma1_both_with_blocks(&g);
             assert_eq!(lyap.unwrap_err(), LyapunovError::Singular { block: 0 });
             assert!(matches!(
                 diagonal.unwrap_err(),

@@ -176,11 +176,7 @@ impl Lemma1 {
     pub fn of(problem: &Problem, strategy: PStrategy) -> Result<Self, Error> {
         let mut strategies = Vec::new();
         let mut selected = None;
-        let outcomes = lemma1_both_with_blocks(&problem.network);
-        for (s, outcome) in [PStrategy::Lyap, PStrategy::Diagonal]
-            .into_iter()
-            .zip(outcomes)
-        {
+        for (s, outcome) in lemma1_both_with_blocks(&problem.network) {
             match outcome {
                 Ok((summary, blocks)) => {
                     if s == strategy {
