@@ -3,7 +3,7 @@
 #![cfg(feature = "sdp")]
 
 use nalgebra::{DMatrix, DVector};
-use nse_check::audit::certify::{certify, CertifyOptions};
+use nse_check::audit::certify::{certify, CertifyOptions, CertifyReport};
 use nse_check::certify::lmi::{LqSystem, WStructure};
 use nse_check::certify::sampled::SampledLaw;
 use nse_check::certify::{attempt, CertProblem, CertifyMode};
@@ -102,6 +102,17 @@ fn run_small_game(p: &Problem, check_period: f64) -> Run {
 
 fn example() -> Problem {
     Problem::from_path(Path::new("examples/spectrum_access.toml")).unwrap()
+}
+
+/// The verified rate of `r`, asserted to lie in [`rate_min`, the bound of any certificate].
+fn verified_rate(r: &CertifyReport, rate_min: f64, case: &str) -> f64 {
+    assert!(r.verified, "{case}: {:?}", r.rate_result.evidence);
+    let (rate, bound) = (r.rate.unwrap(), r.rate_result.rate_upper_bound);
+    assert!(
+        rate_min <= rate && rate <= bound * (1.0 + 1e-9),
+        "{case}: rate {rate}, floor {rate_min}, bound {bound}"
+    );
+    rate
 }
 
 /// The example with α, β and σ_i = 3.8e-5 (what `bounds` suggests for it), written into its
@@ -420,17 +431,7 @@ fn block_certificates_at_short_check_periods_and_large_beta_verify() {
             },
         )
         .unwrap();
-        assert!(
-            r.verified,
-            "β = {beta}, h = {h}: {:?}",
-            r.rate_result.evidence
-        );
-        let rate = r.rate.unwrap();
-        let bound = r.rate_result.rate_upper_bound;
-        assert!(
-            rate_min <= rate && rate <= bound * (1.0 + 1e-9),
-            "β = {beta}, h = {h}: rate {rate}, bound {bound}"
-        );
+        verified_rate(&r, rate_min, &format!("β = {beta}, h = {h}"));
     }
 }
 
@@ -453,12 +454,7 @@ fn the_event_block_certificate_at_a_tiny_alpha_h() {
         },
     )
     .unwrap();
-    assert!(r.verified, "{:?}", r.rate_result.evidence);
-    let (rate, bound) = (r.rate.unwrap(), r.rate_result.rate_upper_bound);
-    assert!(
-        1e-4 <= rate && rate <= bound * (1.0 + 1e-9),
-        "rate {rate}, bound {bound}"
-    );
+    verified_rate(&r, 1e-4, "event, β = 100");
     let scale = r.sigma_scale_max.unwrap();
     assert!(scale >= 5.0, "σ scale {scale}");
 }
@@ -485,13 +481,11 @@ fn the_corrected_theorem_s_own_parameters_get_a_periodic_block_certificate() {
         },
     )
     .unwrap();
-    assert!(r.verified, "{:?}", r.rate_result.evidence);
-    let rate = r.rate.unwrap();
-    let bound = r.rate_result.rate_upper_bound;
     let theorem = r.comparison.theorem1_corrected_rate.unwrap();
-    assert!(
-        0.95 * theorem <= rate && rate <= bound * (1.0 + 1e-9),
-        "rate {rate}, corrected theorem {theorem}, bound {bound}"
+    verified_rate(
+        &r,
+        0.95 * theorem,
+        &format!("corrected theorem's rate {theorem}"),
     );
     let sampled = r.sampled.unwrap();
     assert!(sampled.verified_at_check_period);

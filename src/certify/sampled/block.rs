@@ -945,14 +945,9 @@ mod tests {
     #[test]
     fn reduced_sdp_points_pass_the_full_verification() {
         use crate::certify::sdp::SolveDepth;
-        let text = include_str!("../../../examples/spectrum_access.toml")
-            .replace("beta = 1.5", "beta = 10.0");
-        let problem = crate::config::Problem::from_toml_str(&text).unwrap();
-        let (m, _) = crate::certify::lq_data(&problem).unwrap();
-        let sys = LqSystem::new(m, &problem.network, 0.14, 10.0);
         let h = 0.005;
+        let (sys, cp) = fixtures::example_block(h);
         let lmi = BlockSampledLmi::new(&sys, h, 1);
-        let cp = crate::certify::CertProblem::sampled_block(sys.clone(), h, 1, 10.0, vec![1.0; 5]);
         let ub = [0.0, 1.0]
             .iter()
             .filter_map(|&k| {

@@ -288,7 +288,7 @@ impl SampledLmi {
 
 /// The small system the block and transition tests share.
 #[cfg(test)]
-mod fixtures {
+pub(crate) mod fixtures {
     use crate::certify::lmi::LqSystem;
     use crate::network::Digraph;
     use nalgebra::DMatrix;
@@ -301,6 +301,19 @@ mod fixtures {
     pub(super) fn system() -> LqSystem {
         let m = DMatrix::from_row_slice(3, 3, &[2.0, 0.5, -0.3, 0.4, 1.5, 0.2, 0.1, -0.6, 1.8]);
         LqSystem::new(m, &ring3(), 0.3, 1.7)
+    }
+
+    /// The example's game at β = 10 (α = 0.14) and its periodic block certificate problem with
+    /// checks every `h`, one clock segment.
+    #[cfg(feature = "sdp")]
+    pub(crate) fn example_block(h: f64) -> (LqSystem, crate::certify::CertProblem) {
+        let text = include_str!("../../../examples/spectrum_access.toml")
+            .replace("beta = 1.5", "beta = 10.0");
+        let problem = crate::config::Problem::from_toml_str(&text).unwrap();
+        let (m, _) = crate::certify::lq_data(&problem).unwrap();
+        let sys = LqSystem::new(m, &problem.network, 0.14, 10.0);
+        let cp = crate::certify::CertProblem::sampled_block(sys.clone(), h, 1, 10.0, vec![1.0; 5]);
+        (sys, cp)
     }
 
     pub(super) fn values(len: usize) -> Vec<f64> {

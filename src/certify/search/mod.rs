@@ -51,6 +51,16 @@ pub struct ProbeOutcome {
     pub jump_scale: f64,
 }
 
+/// The jump normalisation of the last verified outcome of a round (in probe order), which the
+/// search tries first at its next probes; `None` when none verified.
+fn last_verified_jump(outcomes: &[(f64, ProbeOutcome)]) -> Option<f64> {
+    outcomes
+        .iter()
+        .rev()
+        .find(|(_, o)| o.evidence.verified)
+        .map(|(_, o)| o.jump_scale)
+}
+
 /// One of the searches: proposes the probes of the next round and records their outcomes.
 pub trait Search: Sync {
     /// At most `slots` points the search needs next (fewer when fewer finish it); none when it

@@ -4,7 +4,9 @@
 // `!(x > 0.0)` on purpose: a NaN must fail every check, never pass one.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::{extension_step, ProbeOutcome, ScaleBracket, Search, EXTENSION_FRACTION};
+use super::{
+    extension_step, last_verified_jump, ProbeOutcome, ScaleBracket, Search, EXTENSION_FRACTION,
+};
 use crate::certify::problem::clamped_multipliers;
 use crate::certify::CertifyError as Error;
 use crate::certify::{verify_solution, CertProblem, Evidence};
@@ -181,9 +183,7 @@ impl Search for PeriodSearch<'_> {
     }
 
     fn record(&mut self, outcomes: Vec<(f64, ProbeOutcome)>) {
-        if let Some(out) = outcomes.iter().rev().find(|(_, o)| o.evidence.verified) {
-            self.preferred_jump = Some(out.1.jump_scale);
-        }
+        self.preferred_jump = last_verified_jump(&outcomes).or(self.preferred_jump);
         let (cp_at, cap) = (self.cp_at, self.upper_bound);
         let best = &mut self.best;
         let (solves, seconds) = (&mut self.solves, &mut self.solver_seconds);

@@ -4,7 +4,9 @@
 // `!(x > 0.0)` on purpose: a NaN must fail every check, never pass one.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::{extension_step, interior_points, ProbeOutcome, Search, EXTENSION_FRACTION};
+use super::{
+    extension_step, interior_points, last_verified_jump, ProbeOutcome, Search, EXTENSION_FRACTION,
+};
 use crate::certify::problem::clamped_multipliers;
 use crate::certify::CertifyError as Error;
 use crate::certify::{proved_rate, verify_solution, CertProblem, Evidence};
@@ -153,11 +155,11 @@ impl Search for RateSearch<'_> {
     }
 
     fn record(&mut self, outcomes: Vec<(f64, ProbeOutcome)>) {
+        self.preferred_jump = last_verified_jump(&outcomes).or(self.preferred_jump);
         for (gamma, out) in outcomes {
             self.solves += 1;
             self.solver_seconds += out.evidence.solver_seconds;
             if out.evidence.verified {
-                self.preferred_jump = Some(out.jump_scale);
                 if gamma == 0.0 {
                     self.zero_point = Some(out.x.clone());
                 } else {
@@ -199,7 +201,6 @@ impl Search for RateSearch<'_> {
 #[cfg(all(test, feature = "sdp"))]
 mod tests {
     use super::*;
-    use crate::certify::lmi::LqSystem;
 
     /// When the γ = 0 probe fails and a γ > 0 probe verifies, the configured σ_i and h are
     /// verified all the same: the γ > 0 point, re-checked at γ = 0, becomes the zero point the σ
@@ -207,12 +208,7 @@ mod tests {
     /// its probe's flag says.
     #[test]
     fn a_certificate_at_a_positive_rate_stands_in_for_a_failed_zero_probe() {
-        let text = include_str!("../../../examples/spectrum_access.toml")
-            .replace("beta = 1.5", "beta = 10.0");
-        let problem = crate::config::Problem::from_toml_str(&text).unwrap();
-        let (m, _) = crate::certify::lq_data(&problem).unwrap();
-        let sys = LqSystem::new(m, &problem.network, 0.14, 10.0);
-        let cp = CertProblem::sampled_block(sys, 0.005, 1, 10.0, vec![1.0; 5]);
+        let (_, cp) = crate::certify::sampled::fixtures::example_block(0.005);
         let point = crate::certify::attempt_with_point(&cp, 0.02).unwrap();
         assert!(point.evidence.verified, "{:?}", point.evidence.failure);
         let zeros = vec![0.0; point.x.len()];
